@@ -435,7 +435,44 @@ def test_step_writes_iion_and_holds_v():
     iion = np.empty(4)
     cell.step(v, DT, iion)
     np.testing.assert_array_equal(cell.states[0], v)
-    np.testing.assert_array_equal(iion, _iion(cell, v))
+    # step() carries E_Na..E_Ca over the step by the log(1+x) series, ionic_current() takes
+    # libm logs: the two agree to round-off (I_ion ~ 1, ulp ~ 2e-16)
+    np.testing.assert_allclose(iion, _iion(cell, v), rtol=0, atol=1e-13)
+
+
+def test_log_ratio_series_is_exact_to_roundoff():
+    from emsolver.ionic.tt06 import _log_ratio
+    old = 0.137
+    for x in (0.0, 1e-12, -3e-8, 2e-5, -9.9e-4, 9.9e-4, 2e-3, -0.3, 4.0):
+        new = old * (1.0 + x)
+        # log1p of the relative change is the accurate reference (log(new/old) itself carries
+        # an absolute error of ulp(1) = 2e-16, which is what the series avoids)
+        assert _log_ratio(new, old) == pytest.approx(math.log1p((new - old) / old), rel=1e-14)
+
+
+def test_cache_follows_rewritten_fields_and_rewound_states():
+    """The per-point cache (Ko factors, reversal potentials) must never go stale: a solver
+    that rewrites Ko in place, or rewinds the states, gets what a fresh cell would give."""
+    n, steps = 3, 300
+    v = np.array([-85.0, -30.0, 20.0])
+
+    def run(cell, k):
+        out = np.empty(n)
+        for _ in range(k):
+            cell.step(v, DT, out)
+        return out
+
+    cell = TT06(n, f_atp=0.005, sac=True, stretch=1.03)
+    run(cell, steps)
+    cell.Ko[:] = 10.0                                   # in place, as the solver does
+    saved = cell.states.copy()
+    a = run(cell, steps)
+    fresh = TT06(n, Ko=10.0, f_atp=0.005, sac=True, stretch=1.03)
+    fresh.states[:] = saved
+    np.testing.assert_allclose(a, run(fresh, steps), rtol=0, atol=1e-12)
+    cell.states[:] = saved                              # rewind (CoupledSolver.rewind)
+    np.testing.assert_allclose(run(cell, steps), a, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(cell.states, fresh.states, rtol=1e-12, atol=0)
 
 
 @pytest.mark.parametrize("kwargs,match", [

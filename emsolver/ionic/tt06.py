@@ -23,6 +23,10 @@ By default (lut=True) the V-only quantities (gate y_inf and exp(-dt/tau), exchan
 exponentials, the I_CaL GHK factors) and xK1_inf(V - E_K) come from lookup tables with linear
 interpolation every 0.01 mV, as in CARP/openCARP: 2.5-3x faster, and within 1e-5 mV of the
 exact formulas over a beat (tests/test_tt06.py); lut=False evaluates every formula.
+Per point, the Ko factors and the reversal potentials are cached between steps and E is
+carried across a step by the log(1 + x) series (_cached_factors, _log_ratio): a step then
+needs no libm log or pow, which with the kernels' fastmath flags halves its cost again
+(~110 ns per cell-step, benchmarks/RESULTS.md); every such change is exact to round-off.
 Units: mV, ms, mM, pA/pF (= uA/uF), nS/pF.
 """
 from __future__ import annotations
@@ -146,6 +150,13 @@ _V, _XR1, _XR2, _XS, _M, _H, _J, _D, _F, _F2, _FCASS, _S, _R = range(13)
 _CAI, _CASR, _CASS, _RPRIME, _NAI, _KI = range(13, 19)
 
 
+# The point kernels may replace x / c by x * (1/c) with 1/c computed once (c loop-invariant),
+# reassociate to hoist loop-invariant products, and fuse multiply-adds: round-off-level
+# changes that cut the step from 152 to 106 ns. No 'nnan'/'ninf': NaN must survive so that a
+# diverging run is detected (tests/test_run.py).
+_KERNEL_FASTMATH = {"arcp", "contract", "reassoc", "nsz"}
+
+
 @numba.njit(inline="always", fastmath=False)
 def _v_factors_exact(V, p):
     """Factors of the currents that depend on V only (V is frozen over a step):
@@ -170,9 +181,83 @@ def _v_factors_exact(V, p):
 
 
 @numba.njit(inline="always", fastmath=False)
-def _ko_factors(Ko):
-    return (math.sqrt(Ko / 5.4),    # on BOTH I_K1 and I_Kr (CellML)
-            (Ko / 5.4) ** 0.3)      # I_KATP (Kazbanov 2014)
+def _ko_factors(Ko, p):
+    return (math.sqrt(Ko / 5.4),           # on BOTH I_K1 and I_Kr (CellML)
+            (Ko / 5.4) ** 0.3,             # I_KATP (Kazbanov 2014)
+            Ko / (Ko + p[_P_K_mk]))        # I_NaK
+
+
+# Per-point cache (TT06._cache, shape (_NCACHE, n)) of what changes slowly or never:
+# row 0: the Ko it belongs to; 1-3: _ko_factors(Ko); 4-6: the concentrations (Na_i, K_i, Ca_i)
+# of the last step's end; 7-10: _reversal there. It starts as NaN (= "unknown").
+_NCACHE = 11
+
+
+@numba.njit(inline="always")
+def _cached_factors(cache, i, Ko, p, c):
+    """(_ko_factors(Ko), _reversal(Ko, c)) at point i, from the cache where it is valid.
+    Ko is constant in time, so its pow and sqrt are paid once; E is carried from the end of the
+    last step, so a step needs no libm log unless something else (a rewind, a restart, the
+    solver rewriting Ko) changed the point in between, and then it is recomputed."""
+    if cache[0, i] != Ko:      # NaN differs from every Ko
+        f = _ko_factors(Ko, p)
+        cache[0, i] = Ko
+        cache[1, i] = f[0]
+        cache[2, i] = f[1]
+        cache[3, i] = f[2]
+        cache[4, i] = math.nan
+    kof = (cache[1, i], cache[2, i], cache[3, i])
+    if cache[4, i] == c[0] and cache[5, i] == c[1] and cache[6, i] == c[2]:
+        return kof, (cache[7, i], cache[8, i], cache[9, i], cache[10, i])
+    return kof, _reversal(p, Ko, c)
+
+
+@numba.njit(inline="always")
+def _store_reversal(cache, i, c, E):
+    cache[4, i] = c[0]
+    cache[5, i] = c[1]
+    cache[6, i] = c[2]
+    cache[7, i] = E[0]
+    cache[8, i] = E[1]
+    cache[9, i] = E[2]
+    cache[10, i] = E[3]
+
+
+@numba.njit(inline="always", fastmath=False)
+def _reversal(p, Ko, c):
+    """(E_Na, E_K, E_Ks, E_Ca) [mV] (CellML) at the concentrations c = (Na_i, K_i, Ca_i)."""
+    Na_i, K_i, Ca_i = c
+    RTF = p[_P_R] * p[_P_T] / p[_P_F]
+    Na_o = p[_P_Na_o]
+    return (RTF * math.log(Na_o / Na_i), RTF * math.log(Ko / K_i),
+            RTF * math.log((Ko + p[_P_P_kna] * Na_o) / (K_i + p[_P_P_kna] * Na_i)),
+            0.5 * RTF * math.log(p[_P_Ca_o] / Ca_i))
+
+
+@numba.njit(inline="always", fastmath=False)
+def _log_ratio(new, old):
+    """log(new/old). Between two time steps a concentration moves by far less than 0.1 %, and
+    there the Taylor series of log(1 + x) to x^5 is exact to round-off (error < x^6/6 < 2e-19)
+    and needs no libm log; larger changes take math.log."""
+    x = (new - old) / old
+    if abs(x) < 1e-3:
+        return x * (1.0 - x * (0.5 - x * (1.0 / 3.0 - x * (0.25 - 0.2 * x))))
+    return math.log(new / old)
+
+
+@numba.njit(inline="always", fastmath=False)
+def _reversal_update(E, p, old, new):
+    """_reversal at the concentrations new = (Na_i, K_i, Ca_i) from its value E at old."""
+    RTF = p[_P_R] * p[_P_T] / p[_P_F]
+    P = p[_P_P_kna]
+    return (E[0] - RTF * _log_ratio(new[0], old[0]), E[1] - RTF * _log_ratio(new[1], old[1]),
+            E[2] - RTF * _log_ratio(new[1] + P * new[0], old[1] + P * old[0]),
+            E[3] - 0.5 * RTF * _log_ratio(new[2], old[2]))
+
+
+@numba.njit(inline="always")
+def _concentrations(s, i):
+    return s[_NAI, i], s[_KI, i], s[_CAI, i]
 
 
 @numba.njit(inline="always", fastmath=False)
@@ -195,25 +280,22 @@ def _xk1_inf(vk, lut):
 
 
 @numba.njit(inline="always", fastmath=False)
-def _currents(s, i, V, p, Ko, fatp, lam, ct, sac, vf, kof, lut):
+def _currents(s, i, V, p, Ko, fatp, lam, ct, sac, vf, kof, E, lut):
     """All membrane currents at point i for membrane potential V and the states in s[:, i].
 
-    vf: _v_factors_exact(V) (or its table), kof: _ko_factors(Ko); both are reused by the two
-    evaluations of a step. lut: the lookup tables (TT06._table).
+    vf: _v_factors_exact(V) (or its table), kof: _ko_factors(Ko), E: _reversal at the
+    concentrations in s[:, i]; vf and kof are reused by the two evaluations of a step.
+    lut: the lookup tables (TT06._table).
     Returns (I_ion, I_K_sum, I_Na_sum, I_CaL, I_bCa + I_pCa - 2 I_NaCa)."""
     Xr1 = s[_XR1, i]; Xr2 = s[_XR2, i]; Xs = s[_XS, i]; m = s[_M, i]; h = s[_H, i]
     j = s[_J, i]; d = s[_D, i]; f = s[_F, i]; f2 = s[_F2, i]; fCass = s[_FCASS, i]
     s_ = s[_S, i]; r = s[_R, i]; Ca_i = s[_CAI, i]; Ca_ss = s[_CASS, i]
     Na_i = s[_NAI, i]; K_i = s[_KI, i]
     e_naca_f, e_naca_r, inv_nak, ipk_fac, katp_fac, iko_sig, cal_ex, cal_xo = vf
-    sqrt_ko, ko_katp = kof
+    sqrt_ko, ko_katp, ko_nak = kof
     RTF = p[_P_R] * p[_P_T] / p[_P_F]
     Na_o = p[_P_Na_o]
-
-    E_Na = RTF * math.log(Na_o / Na_i)
-    E_K = RTF * math.log(Ko / K_i)
-    E_Ks = RTF * math.log((Ko + p[_P_P_kna] * Na_o) / (K_i + p[_P_P_kna] * Na_i))
-    E_Ca = 0.5 * RTF * math.log(p[_P_Ca_o] / Ca_i)
+    E_Na, E_K, E_Ks, E_Ca = E
 
     vk = V - E_K
     i_K1 = p[_P_g_K1] * sqrt_ko * _xk1_inf(vk, lut) * vk
@@ -231,7 +313,7 @@ def _currents(s, i, V, p, Ko, fatp, lam, ct, sac, vf, kof, lut):
     i_CaL = (p[_P_g_CaL] * d * f * f2 * fCass * 4.0 * p[_P_F] / RTF
              * (0.25 * Ca_ss * cal_ex - p[_P_Ca_o]) * cal_xo)
     i_b_Ca = p[_P_g_bca] * (V - E_Ca)
-    i_NaK = p[_P_P_NaK] * Ko / (Ko + p[_P_K_mk]) * Na_i / (Na_i + p[_P_K_mNa]) * inv_nak
+    i_NaK = p[_P_P_NaK] * ko_nak * Na_i / (Na_i + p[_P_K_mNa]) * inv_nak
     i_NaCa = p[_P_K_NaCa] * (e_naca_f * Na_i * Na_i * Na_i * p[_P_Ca_o]
                              - e_naca_r * Na_o * Na_o * Na_o * Ca_i * p[_P_alpha]) / (
         (p[_P_Km_Nai] ** 3 + Na_o ** 3) * (p[_P_Km_Ca] + p[_P_Ca_o])
@@ -396,10 +478,18 @@ def _v_quantities(V, dt, ct, p, lut):
 
 
 @numba.njit(inline="always", fastmath=False)
-def _advance_point(s, i, V, dt, p, Ko, fatp, lam, ct, sac, stim_ki, istim, g, vf, kof, lut):
+def _buffer_factor(c, total, K):
+    """Rapid-buffering factor 1/(1 + total K/(c + K)^2) (CellML), as one division."""
+    b = (c + K) * (c + K)
+    return b / (b + total * K)
+
+
+@numba.njit(inline="always", fastmath=False)
+def _advance_point(s, i, V, dt, p, Ko, fatp, lam, ct, sac, stim_ki, istim, g, vf, kof, E, lut):
     """One IMEX step at point i with membrane potential frozen at V (the caller's v^n).
     Gates by Rush-Larsen (g: their (y_inf, exp(-dt/tau)) at V), then concentrations and R' by
-    forward Euler with the new gates."""
+    forward Euler with the new gates. E: _reversal at the concentrations before the step.
+    Returns _reversal at the concentrations after it."""
     s[_XR1, i] = g[0] + (s[_XR1, i] - g[0]) * g[1]
     s[_XR2, i] = g[2] + (s[_XR2, i] - g[2]) * g[3]
     s[_XS, i] = g[4] + (s[_XS, i] - g[4]) * g[5]
@@ -413,27 +503,33 @@ def _advance_point(s, i, V, dt, p, Ko, fatp, lam, ct, sac, stim_ki, istim, g, vf
     s[_R, i] = g[20] + (s[_R, i] - g[20]) * g[21]
     # fCass depends on Ca_ss, not V: exact formulas every step
     cass_r = s[_CASS, i] / 0.05
-    fCass_inf = 0.6 / (1.0 + cass_r * cass_r) + 0.4
-    tau_fCass = 80.0 / (1.0 + cass_r * cass_r) + 2.0
+    q = 1.0 / (1.0 + cass_r * cass_r)
+    fCass_inf = 0.6 * q + 0.4
+    tau_fCass = 80.0 * q + 2.0
     s[_FCASS, i] = fCass_inf + (s[_FCASS, i] - fCass_inf) * math.exp(-dt / tau_fCass)
 
     # --- concentrations and RyR state, forward Euler with f(v^n, w^{n+1}, c^n) ---
+    old = _concentrations(s, i)
     _, i_K, i_Na_sum, i_CaL, i_Ca_mem = _currents(s, i, V, p, Ko, fatp, lam, ct, sac, vf, kof,
-                                                   lut)
+                                                   E, lut)
     if stim_ki:
         i_K += istim          # CellML: I_stim is carried by K+ (charge conservation)
     Ca_i = s[_CAI, i]; Ca_SR = s[_CASR, i]; Ca_ss = s[_CASS, i]; Rp = s[_RPRIME, i]
-    kcasr = p[_P_max_sr] - (p[_P_max_sr] - p[_P_min_sr]) / (1.0 + (p[_P_EC] / Ca_SR) ** 2)
-    k1 = p[_P_k1_prime] / kcasr
+    # The CellML formulas below are rearranged to fewer divisions (the scalar divide is this
+    # kernel's costliest operation after exp/log); algebraically identical:
+    # 1/(1 + (EC/x)^2) = x^2/(x^2 + EC^2), k1 = k1'/kcasr folded into O, 1/(1 + a/b) = b/(b + a).
+    Ca_SR2 = Ca_SR * Ca_SR
+    kcasr = p[_P_max_sr] - (p[_P_max_sr] - p[_P_min_sr]) * Ca_SR2 / (Ca_SR2 + p[_P_EC] ** 2)
     k2 = p[_P_k2_prime] * kcasr
-    O = k1 * Ca_ss * Ca_ss * Rp / (p[_P_k3] + k1 * Ca_ss * Ca_ss)
+    k1c = p[_P_k1_prime] * Ca_ss * Ca_ss
+    O = k1c * Rp / (p[_P_k3] * kcasr + k1c)
     i_rel = p[_P_V_rel] * O * (Ca_SR - Ca_ss)
-    i_up = p[_P_Vmax_up] / (1.0 + p[_P_K_up] ** 2 / (Ca_i * Ca_i))
+    i_up = p[_P_Vmax_up] * Ca_i * Ca_i / (Ca_i * Ca_i + p[_P_K_up] ** 2)
     i_leak = p[_P_V_leak] * (Ca_SR - Ca_i)
     i_xfer = p[_P_V_xfer] * (Ca_ss - Ca_i)
-    buf_c = 1.0 / (1.0 + p[_P_Buf_c] * p[_P_K_buf_c] / (Ca_i + p[_P_K_buf_c]) ** 2)
-    buf_sr = 1.0 / (1.0 + p[_P_Buf_sr] * p[_P_K_buf_sr] / (Ca_SR + p[_P_K_buf_sr]) ** 2)
-    buf_ss = 1.0 / (1.0 + p[_P_Buf_ss] * p[_P_K_buf_ss] / (Ca_ss + p[_P_K_buf_ss]) ** 2)
+    buf_c = _buffer_factor(Ca_i, p[_P_Buf_c], p[_P_K_buf_c])
+    buf_sr = _buffer_factor(Ca_SR, p[_P_Buf_sr], p[_P_K_buf_sr])
+    buf_ss = _buffer_factor(Ca_ss, p[_P_Buf_ss], p[_P_K_buf_ss])
     Cm = p[_P_Cm]; F = p[_P_F]; V_c = p[_P_V_c]; V_sr = p[_P_V_sr]; V_ss = p[_P_V_ss]
     s[_CAI, i] = Ca_i + dt * buf_c * ((i_leak - i_up) * V_sr / V_c + i_xfer
                                       - i_Ca_mem * Cm / (2.0 * V_c * F))
@@ -443,43 +539,48 @@ def _advance_point(s, i, V, dt, p, Ko, fatp, lam, ct, sac, stim_ki, istim, g, vf
     s[_RPRIME, i] = Rp + dt * (-k2 * Ca_ss * Rp + p[_P_k4] * (1.0 - Rp))
     s[_NAI, i] = s[_NAI, i] - dt * i_Na_sum * Cm / (V_c * F)
     s[_KI, i] = s[_KI, i] - dt * i_K * Cm / (V_c * F)
+    return _reversal_update(E, p, old, _concentrations(s, i))
 
 
-@numba.njit(parallel=True, fastmath=False, cache=True)
-def _step_kernel(s, v, dt, p, Ko, fatp, lam, ct, sac, stim_ki, want_iion, iion, lut):
+@numba.njit(parallel=True, fastmath=_KERNEL_FASTMATH, cache=True)
+def _step_kernel(s, v, dt, p, Ko, fatp, lam, ct, sac, stim_ki, want_iion, iion, cache, lut):
     """IMEX step (base.CellModel.step) over all points; iion written if want_iion."""
     for i in numba.prange(s.shape[1]):
         V = v[i]
         s[_V, i] = V
         g, vf = _v_quantities(V, dt, ct[i], p, lut)
-        kof = _ko_factors(Ko[i])
-        _advance_point(s, i, V, dt, p, Ko[i], fatp[i], lam[i], ct[i], sac, stim_ki, 0.0, g, vf,
-                       kof, lut)
+        kof, E = _cached_factors(cache, i, Ko[i], p, _concentrations(s, i))
+        E = _advance_point(s, i, V, dt, p, Ko[i], fatp[i], lam[i], ct[i], sac, stim_ki, 0.0, g,
+                           vf, kof, E, lut)
+        _store_reversal(cache, i, _concentrations(s, i), E)
         if want_iion:
-            iion[i] = _currents(s, i, V, p, Ko[i], fatp[i], lam[i], ct[i], sac, vf, kof, lut)[0]
+            iion[i] = _currents(s, i, V, p, Ko[i], fatp[i], lam[i], ct[i], sac, vf, kof, E,
+                                lut)[0]
 
 
-@numba.njit(parallel=True, fastmath=False, cache=True)
-def _godunov_kernel(s, dt, p, Ko, fatp, lam, ct, sac, stim_ki, istim, lut):
+@numba.njit(parallel=True, fastmath=_KERNEL_FASTMATH, cache=True)
+def _godunov_kernel(s, dt, p, Ko, fatp, lam, ct, sac, stim_ki, istim, cache, lut):
     """IMEX step followed by forward Euler for V: V^{n+1} = V^n - dt (I_ion^{n+1} + I_stim)."""
     for i in numba.prange(s.shape[1]):
         V = s[_V, i]
         g, vf = _v_quantities(V, dt, ct[i], p, lut)
-        kof = _ko_factors(Ko[i])
-        _advance_point(s, i, V, dt, p, Ko[i], fatp[i], lam[i], ct[i], sac, stim_ki, istim[i], g,
-                       vf, kof, lut)
-        ion = _currents(s, i, V, p, Ko[i], fatp[i], lam[i], ct[i], sac, vf, kof, lut)[0]
+        kof, E = _cached_factors(cache, i, Ko[i], p, _concentrations(s, i))
+        E = _advance_point(s, i, V, dt, p, Ko[i], fatp[i], lam[i], ct[i], sac, stim_ki, istim[i],
+                           g, vf, kof, E, lut)
+        _store_reversal(cache, i, _concentrations(s, i), E)
+        ion = _currents(s, i, V, p, Ko[i], fatp[i], lam[i], ct[i], sac, vf, kof, E, lut)[0]
         s[_V, i] = V - dt * (ion + istim[i])
 
 
-@numba.njit(parallel=True, fastmath=False, cache=True)
+@numba.njit(parallel=True, fastmath=_KERNEL_FASTMATH, cache=True)
 def _iion_kernel(s, v, p, Ko, fatp, lam, ct, sac, out, lut):
     for i in numba.prange(s.shape[1]):
         # the table's V-factor columns do not depend on dt: use them when a table exists,
         # so that this equals the I_ion written by step()
         vf = _v_quantities(v[i], 1.0, ct[i], p, lut)[1]
         out[i] = _currents(s, i, v[i], p, Ko[i], fatp[i], lam[i], ct[i], sac, vf,
-                           _ko_factors(Ko[i]), lut)[0]
+                           _ko_factors(Ko[i], p), _reversal(p, Ko[i], _concentrations(s, i)),
+                           lut)[0]
 
 
 @numba.njit(inline="always")
@@ -489,14 +590,17 @@ def _stimulus(t, bcl, start, duration, amplitude):
     return amplitude if (tm >= start and tm <= start + duration) else 0.0
 
 
-@numba.njit(parallel=True, fastmath=False, cache=True)
+@numba.njit(parallel=True, fastmath=_KERNEL_FASTMATH, cache=True)
 def _pace_kernel(s, dt, nsteps, t_start, bcl, start, duration, amplitude, p, Ko, fatp, lam,
                  ct, sac, stim_ki, rec, rec_every, lut):
     """nsteps Godunov steps of isolated cells under a periodic stimulus, time loop inside the
     point loop (no coupling between points). Every rec_every steps, starting with the state
     before the first step, the states are copied into rec[k]."""
     for i in numba.prange(s.shape[1]):
-        kof = _ko_factors(Ko[i])
+        kof = _ko_factors(Ko[i], p)
+        # E carries over from one step to the next (the concentrations do), so that the
+        # time loop needs libm logs only where a concentration jumps (_log_ratio)
+        E = _reversal(p, Ko[i], _concentrations(s, i))
         for n in range(nsteps):
             if rec_every > 0 and n % rec_every == 0:
                 for q in range(s.shape[0]):
@@ -504,9 +608,9 @@ def _pace_kernel(s, dt, nsteps, t_start, bcl, start, duration, amplitude, p, Ko,
             istim = _stimulus(t_start + n * dt, bcl, start, duration, amplitude)
             V = s[_V, i]
             g, vf = _v_quantities(V, dt, ct[i], p, lut)
-            _advance_point(s, i, V, dt, p, Ko[i], fatp[i], lam[i], ct[i], sac, stim_ki, istim,
-                           g, vf, kof, lut)
-            ion = _currents(s, i, V, p, Ko[i], fatp[i], lam[i], ct[i], sac, vf, kof, lut)[0]
+            E = _advance_point(s, i, V, dt, p, Ko[i], fatp[i], lam[i], ct[i], sac, stim_ki,
+                               istim, g, vf, kof, E, lut)
+            ion = _currents(s, i, V, p, Ko[i], fatp[i], lam[i], ct[i], sac, vf, kof, E, lut)[0]
             s[_V, i] = V - dt * (ion + istim)
 
 
@@ -570,6 +674,7 @@ class TT06:
         self._p = pack_parameters(self.params)
         self.states = np.ascontiguousarray(INITIAL_STATES[self.cell_type].T)  # (19, n)
         self._zeros = np.zeros(n)
+        self._cache = np.full((_NCACHE, n), np.nan)   # see _cached_factors
         self.lut = bool(lut)
         self._lut_dt = None
         # one-row tables = "no table": the kernels then use the exact formulas
@@ -619,7 +724,7 @@ class TT06:
         if want and (iion_out.shape != v.shape or iion_out.dtype != np.float64):
             raise ValueError("iion_out must be a float64 array shaped like v")
         _step_kernel(self.states, v, dt, self._p, Ko, fatp, lam, ct, self.sac, self.stim_in_Ki,
-                     want, iion_out if want else self._zeros, self._table(dt))
+                     want, iion_out if want else self._zeros, self._cache, self._table(dt))
 
     def step_godunov(self, dt: float, i_stim: np.ndarray | float = 0.0) -> None:
         dt = self._check_dt(dt)
@@ -627,7 +732,7 @@ class TT06:
                                                      (self.num_points,)))
         Ko, fatp, lam, ct = self._fields()
         _godunov_kernel(self.states, dt, self._p, Ko, fatp, lam, ct, self.sac,
-                        self.stim_in_Ki, istim, self._table(dt))
+                        self.stim_in_Ki, istim, self._cache, self._table(dt))
 
     def ionic_current(self, v: np.ndarray, out: np.ndarray) -> None:
         v = np.ascontiguousarray(v, dtype=np.float64)
