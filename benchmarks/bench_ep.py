@@ -18,11 +18,12 @@ activation-time tracker (first crossing of 0 mV, linear in time). Both are stepp
 process, alternating blocks of `--block` ms, so that the load of the shared machine hits both
 alike; each block's wall and CPU time is charged to the tool that ran it.
 
-Time stepping (both first order in dt):
-* emsolver (MonodomainSolver + TT06): IMEX. Cell states by Rush-Larsen (gates) / forward Euler
-  (concentrations) with v^n frozen, I_ion(v^n, states^{n+1}) into the right-hand side of one
-  linear solve  chi Cm (v^{n+1} - v^n)/dt - div(sigma grad v^{n+1}) = -chi Cm I_ion + I_app(t^n).
-  v is only changed by the PDE solve.
+Time stepping (both first order in dt), the same splitting by default (--splitting godunov):
+* emsolver (MonodomainSolver + TT06), splitting "godunov": the cell step (Rush-Larsen gates,
+  forward Euler concentrations and v: v* = v^n - dt I_ion) then the diffusion solve
+  chi Cm (v^{n+1} - v*)/dt - div(sigma grad v^{n+1}) = I_app(t^n).
+  With --splitting imex, the seed paper's IMEX scheme instead: v^n frozen in the cell step and
+  I_ion(v^n, states^{n+1}) explicit in  chi Cm (v^{n+1} - v^n)/dt - div(...) = -chi Cm I_ion + I_app.
 * fenicsx-beat (MonodomainSplittingSolver, theta 1 = Godunov/Lie splitting, PDE theta 1 =
   backward Euler): the gotranx forward generalized Rush-Larsen step of the whole TT06 ODE,
   v included (dV/dt = -I_ion), then  Cm (v^{n+1} - v*)/dt - div(M grad v^{n+1}) = I_s(t^{n+1})
@@ -92,12 +93,13 @@ class Tool:
 class Emsolver(Tool):
     name = "emsolver"
 
-    def __init__(self, V, dt, pc: str):
+    def __init__(self, V, dt, pc: str, splitting: str = "godunov"):
         super().__init__(V, dt)
         cell = TT06(V.dofmap.index_map.size_local, cell_type="epi")
         self.solver = MonodomainSolver(V, PARAMS, cell, (1.0, 0.0, 0.0), [STIMULUS],
                                        options=SolverOptions(preconditioner="hypre", rtol=RTOL,
-                                                             petsc_options=PC[pc]))
+                                                             petsc_options=PC[pc],
+                                                             splitting=splitting))
         self.v = self.solver.v
         self.activation = ActivationTimes(self.v, threshold=0.0)
 
@@ -184,7 +186,7 @@ class Beat(Tool):
 
 
 def run_case(dx_mm: float, dt: float, t_end: float, block_ms: float, with_beat: bool, pc: str,
-             out: pathlib.Path, comm=MPI.COMM_WORLD) -> dict:
+             out: pathlib.Path, comm=MPI.COMM_WORLD, splitting: str = "godunov") -> dict:
     n = [int(round(10 * length / dx_mm)) for length in LENGTHS_CM]
     msh = mesh.create_box(comm, [np.zeros(3), np.array(LENGTHS_CM)], n, mesh.CellType.hexahedron)
     V = fem.functionspace(msh, ("Lagrange", 1))
@@ -192,10 +194,10 @@ def run_case(dx_mm: float, dt: float, t_end: float, block_ms: float, with_beat: 
     StimulusProtocol([STIMULUS], V.tabulate_dof_coordinates(), 3).evaluate(0.0, iapp)
     print(f"\n== dx {dx_mm} mm ({n[0]}x{n[1]}x{n[2]} hexes, {V.dofmap.index_map.size_global} "
           f"dofs), dt {dt} ms, t_end {t_end} ms, {comm.size} rank(s), numba threads "
-          f"{_numba_threads()}, CG rtol {RTOL} + {pc}", flush=True)
+          f"{_numba_threads()}, CG rtol {RTOL} + {pc}, emsolver splitting {splitting}", flush=True)
     tools, setup = [], {}
     w0 = time.perf_counter()
-    tools.append(Emsolver(V, dt, pc))
+    tools.append(Emsolver(V, dt, pc, splitting))
     setup["emsolver"] = time.perf_counter() - w0
     if with_beat:
         w0 = time.perf_counter()
@@ -306,6 +308,8 @@ def main(argv=None) -> None:
     ap.add_argument("--pc", nargs="+", default=["hypre"], choices=sorted(PC),
                     help="preconditioner(s) of the CG solve, the same for both tools")
     ap.add_argument("--no-beat", action="store_true", help="emsolver only")
+    ap.add_argument("--splitting", default="godunov", choices=["godunov", "imex"],
+                    help="emsolver's splitting: godunov (beat's) or imex (the seed paper's)")
     a = ap.parse_args(argv)
     import numba
     numba.set_num_threads(min(a.threads, numba.config.NUMBA_NUM_THREADS))
@@ -334,7 +338,8 @@ def main(argv=None) -> None:
         cases = [(dx, t) for dx in a.dx for _, t in cases[:1]]
     for dx, t_end in cases:
         for pc in a.pc:
-            run_case(dx, a.dt, t_end, a.block, with_beat, pc, ROOT / "results")
+            run_case(dx, a.dt, t_end, a.block, with_beat, pc, ROOT / "results",
+                     splitting=a.splitting)
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ from dolfinx import fem
 
 from forms.kinematics import deformation_gradient, fibre_stretch
 
+from . import jit
 from .active.land import LandParameters
 
 
@@ -71,7 +72,7 @@ class ImplicitLandTension:
         if self._update is None:
             _, qs = self._Q(u)
             pts = self.Vq.element.interpolation_points()
-            self._update = [fem.Expression(q, pts) for q in qs]
+            self._update = [jit.expression(q, pts) for q in qs]
         for expr, new in zip(self._update, self._q_new):
             new.interpolate(expr)
         for q, new in zip(self.q, self._q_new):

@@ -8,8 +8,8 @@ Layout of a checkpoint folder (`path`):
                        Functions (one block entry per state); u_e, u_e_prev, T_A and the
                        monodomain solver's copies of the deformation (when present)
     mechanics.bp       (only with mechanics) the mechanics mesh in input order; u, the implicit
-                       Land tension's quadrature Functions Q1, Q2 and u_n, the last accepted
-                       explicit tension
+                       Land tension's quadrature Functions Q1, Q2 and u_n, the load ramp's last
+                       accepted tension
     checkpoint.json    t, n, sizes, state names, the tissue config, the caller's `extra`; written
                        last, its presence marks the folder complete
 
@@ -23,6 +23,10 @@ arrays live over the owned DOFs of `solver.Ve` in DOF order, so they travel as b
 Functions, whose DOF numbering is that of Ve (checked). Each field carries its name and the time
 stamp t. A `geometry` Function (the node coordinates) in each file lets `load_checkpoint` check
 that the checkpoint's mesh is the solver's mesh.
+
+History: what solvers keep from earlier steps without it being state (the cell model's cache,
+the mechanics' kept Jacobian and Newton predictor) is dropped after each save
+(`CoupledSolver.reset_history`), so a restart repeats the uninterrupted run bit for bit.
 
 Crash safety: the checkpoint is written into a temporary folder beside `path` and renamed onto
 `path` only once complete (checkpoint.json written last, atomically). The previous checkpoint is
@@ -186,7 +190,10 @@ def _mechanics_fields(solver):
     if getattr(solver, "implicit", None) is not None:
         imp = solver.implicit
         out += [("Q1", imp.q[0]), ("Q2", imp.q[1]), ("u_n", imp.u_n)]
-    if m.active_tension is not None:   # explicit T_A: the load ramp's last accepted value
+    if m.active_tension is not None or getattr(solver, "implicit", None) is not None:
+        # the load ramp's last accepted T_A (a Q1 Function for an explicit T_A, quadrature
+        # values for the implicit one): it enters the residual as Ta_last + s (T_A - Ta_last),
+        # which at s = 1 equals T_A only to round-off
         out.append(("Ta_last", m._Ta_last))
     return out
 
@@ -318,6 +325,11 @@ def save_checkpoint(path, solver, maps=None, extra: dict | None = None) -> Path:
         if comm.rank == 0 and tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
         raise
+    # The solvers' history (cached cell factors, kept Jacobian, Newton predictor) is not state:
+    # dropping it here makes the run go on exactly as a restart from this checkpoint will.
+    reset = getattr(solver, "reset_history", None)
+    if reset is not None:
+        reset()
     return path
 
 

@@ -138,6 +138,11 @@ class MechanicsConfig:
     snes_atol: float = _f(1e-10, "Newton absolute tolerance", lo=0.0, lo_open=True)
     snes_max_it: int = _f(25, "Newton iterations per solve", lo=1)
     max_retries: int = _f(3, "load sub-step halvings after a Newton failure", lo=0)
+    reuse_jacobian: bool = _f(True, "keep the Jacobian and its LU factors across Newton "
+                              "iterations and steps until convergence slows (modified Newton; "
+                              "same answer to the tolerances, ~2x cheaper steps)")
+    extrapolate: bool = _f(True, "start Newton from the linear predictor 2 u^n - u^(n-1) "
+                           "instead of u^n (fewer iterations; same answer to the tolerances)")
 
 
 @dataclass(frozen=True)

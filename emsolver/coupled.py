@@ -22,6 +22,7 @@ from forms.kinematics import deformation_gradient, fibre_stretch
 from forms.materials import (ActiveFibreStress, CardiacMaterial, Guccione, OrthotropicExponential,
                              VolumetricPenalty)
 
+from . import jit
 from .active import make_active_model
 from .active_stress import ImplicitLandTension
 from .config import RunConfig
@@ -164,7 +165,8 @@ class CoupledSolver:
                 bcs=[_bc_spec(bc) for bc in m.bcs], active_tension=active_tension,
                 petsc_options={"snes_rtol": m.snes_rtol, "snes_atol": m.snes_atol,
                                "snes_max_it": m.snes_max_it},
-                max_halvings=m.max_retries)
+                max_halvings=m.max_retries, reuse_jacobian=m.reuse_jacobian,
+                extrapolate=m.extrapolate)
             # Displacements on the monodomain's own space: set_deformation then copies.
             if self.electrics.deformation_space is not None:
                 self.Ve_vec = self.electrics.deformation_space
@@ -181,7 +183,7 @@ class CoupledSolver:
             # Degree 2 as in the other forms: UFL's estimate for sqrt(a0.C a0) is much higher
             # and made this projection the most expensive phase in 3-D (1.5 s a step at 155k DOFs).
             dx2 = ufl.dx(metadata={"quadrature_degree": 2})
-            self._lam_form = fem.form(fibre_stretch(F, a0) * phi * dx2)
+            self._lam_form = jit.form(fibre_stretch(F, a0) * phi * dx2)
             mass = fem.assemble_vector(fem.form(phi * dx2))
             mass.scatter_reverse(la.InsertMode.add)
             self._lumped_mass = mass.array[: self.n_owned].copy()
@@ -267,6 +269,17 @@ class CoupledSolver:
         for a, c in zip(self._state_arrays(), copies):
             np.copyto(a, c)
         self.electrics._matrix_stale = True
+        self.reset_history()
+
+    def reset_history(self) -> None:
+        """Forget the solvers' history (the cell model's cache, the kept Jacobian and the
+        Newton predictor), so that the steps that follow depend on the state alone: the run
+        calls this at every checkpoint, so a restart repeats the uninterrupted run exactly."""
+        reset = getattr(self.cell, "reset_cache", None)
+        if reset is not None:
+            reset()
+        if self.mechanics is not None:
+            self.mechanics.reset_history()
 
     # --------------------------------------------------------------------------- checks
     def check_finite(self) -> None:

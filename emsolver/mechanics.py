@@ -16,6 +16,14 @@ mm in the Land benchmark), stresses kPa.
 
 When Newton fails, the load (T_A and pressures) is re-applied from the last converged values
 in 2, 4, ... sub-steps; after `max_halvings` failed tries `MechanicsDivergence` is raised.
+
+With `reuse_jacobian` (the coupled solver's default) the Jacobian and its LU factors are kept
+across iterations and time steps (modified Newton), since the deformation changes little in
+one step: an iteration then costs one residual and one back-substitution. The Jacobian is
+rebuilt when a solve with the kept one needs more than `stale_max_it` iterations (the solve
+then continues from where it stopped with a fresh one), and before the next step when a solve
+needed more than `stale_max_it // 2`. Convergence is tested on the residual as always, so the
+answer is the same to the Newton tolerances.
 """
 from dataclasses import dataclass
 from typing import Callable, Optional, Sequence, Union
@@ -30,6 +38,7 @@ import dolfinx.fem.petsc
 from dolfinx import fem, geometry
 from dolfinx import mesh as dmesh
 
+from emsolver import jit
 from forms import kinematics
 from forms import mechanics as weak
 from forms.materials import CardiacMaterial
@@ -207,16 +216,22 @@ class MechanicsSolver:
 
     def __init__(self, mesh, material: CardiacMaterial, fibre, sheet=None, bcs=(), loads=(),
                  active_tension=None, petsc_options=None, degree=1, quadrature_degree=None,
-                 max_halvings=3):
+                 max_halvings=3, reuse_jacobian=False, stale_max_it=6, extrapolate=False):
         if not isinstance(material, CardiacMaterial):
             raise ValueError(f"material must be a CardiacMaterial, got {type(material).__name__}")
         if not (isinstance(degree, int) and degree >= 1):
             raise ValueError(f"degree must be an integer >= 1, got {degree!r}")
         if not (isinstance(max_halvings, int) and max_halvings >= 0):
             raise ValueError(f"max_halvings must be an integer >= 0, got {max_halvings!r}")
+        if not (isinstance(stale_max_it, int) and stale_max_it >= 1):
+            raise ValueError(f"stale_max_it must be an integer >= 1, got {stale_max_it!r}")
         self.mesh = mesh
         self.material = material
         self.max_halvings = max_halvings
+        self.reuse_jacobian = bool(reuse_jacobian)
+        self.extrapolate = bool(extrapolate)
+        self.stale_max_it = stale_max_it
+        self.jacobian_builds = 0
         gdim = mesh.geometry.dim
         if mesh.topology.dim != gdim:
             raise ValueError("MechanicsSolver needs a mesh whose topological and geometric "
@@ -246,7 +261,7 @@ class MechanicsSolver:
             Vq = fem.functionspace(mesh, basix.ufl.quadrature_element(
                 mesh.basix_cell(), value_shape=(), degree=q))
             self._Ta_last = fem.Function(Vq)  # the unloaded reference state has T_A = 0
-            self._Ta_interp = fem.Expression(Ta_target, Vq.element.interpolation_points())
+            self._Ta_interp = jit.expression(Ta_target, Vq.element.interpolation_points())
             Ta = self._Ta_last + self._s * (Ta_target - self._Ta_last)
         else:
             V_ta = active_tension.function_space
@@ -284,12 +299,15 @@ class MechanicsSolver:
         self.residual_form = weak.residual(self.u, v, material, self.a0, self.t0, Ta,
                                            pressures, dx)
         self.jacobian_form = weak.jacobian(self.residual_form, self.u, du)
-        self._F = fem.form(self.residual_form)
-        self._J = fem.form(self.jacobian_form)
+        self._F = jit.form(self.residual_form)
+        self._J = jit.form(self.jacobian_form)
         self._b = dolfinx.fem.petsc.create_vector(self._F)
         self._A = dolfinx.fem.petsc.create_matrix(self._J)
         self._x = self._b.duplicate()
+        self._x0 = self._b.duplicate()
         self._u_last = fem.Function(self.V)
+        self._u_hist = fem.Function(self.V)   # the converged u one solve before u_last
+        self._hist_valid = False
         self.snes = self._create_snes(petsc_options)
 
     # ----------------------------------------------------------------------------------------
@@ -358,6 +376,9 @@ class MechanicsSolver:
         snes.setFunction(self._assemble_residual, self._b)
         snes.setJacobian(self._assemble_jacobian, self._A)
         snes.setFromOptions()
+        self._max_it = snes.getTolerances()[3]
+        self._rebuild = True
+        self._jac_mode, self._built_this_solve = "every", False
         snes.setConvergenceHistory(reset=True)
         if options.get("pc_type") == "gamg":
             self._A.setNearNullSpace(self._rigid_body_modes())
@@ -403,17 +424,43 @@ class MechanicsSolver:
         dolfinx.fem.petsc.set_bc(b, self.bcs, x, -1.0)
 
     def _assemble_jacobian(self, snes, x, A, P):
+        # "keep": leave A (and so its LU factors: the PC sees an unchanged matrix) as it is;
+        # "first": build it at the first iteration of this solve, then keep it
+        if self._jac_mode == "keep" or (self._jac_mode == "first" and self._built_this_solve):
+            return
+        self._built_this_solve = True
         self._set_u(x)
         A.zeroEntries()
         dolfinx.fem.petsc.assemble_matrix(A, self._J, bcs=self.bcs)
         A.assemble()
+        self.jacobian_builds += 1
+
+    def _snes_solve(self, mode, max_it):
+        # mode (see _assemble_jacobian): "every" iteration (Newton), "first", or "keep"
+        self._jac_mode, self._built_this_solve = mode, False
+        self.snes.setTolerances(max_it=max_it)
+        self.snes.solve(None, self._x)
+        return self.snes.getConvergedReason(), self.snes.getIterationNumber()
 
     def _newton(self):
         self.u.x.petsc_vec.copy(self._x)
-        self.snes.solve(None, self._x)
+        max_it = self._max_it
+        if not self.reuse_jacobian:
+            reason, its = self._snes_solve("every", max_it)
+        else:
+            if self.jacobian_builds == 0 or self._rebuild:
+                reason, its = self._snes_solve("first", max_it)
+            else:
+                self._x.copy(self._x0)
+                reason, its = self._snes_solve("keep", min(self.stale_max_it, max_it))
+                if reason <= 0 and its < max_it:    # slow with the kept Jacobian: rebuild
+                    if reason != PETSc.SNES.ConvergedReason.DIVERGED_MAX_IT:
+                        self._x0.copy(self._x)      # went astray: restart from the guess
+                    reason, more = self._snes_solve("first", max_it - its)
+                    its += more
+            self._rebuild = its > self.stale_max_it // 2
         self._set_u(self._x)
-        reason = self.snes.getConvergedReason()
-        return reason, self.snes.getIterationNumber()
+        return reason, its
 
     def solve(self, t=None, step=None) -> SolveInfo:
         """Solve for u at the current loads, from the current u.
@@ -424,6 +471,10 @@ class MechanicsSolver:
         for halving in range(self.max_halvings + 1):
             n = 2 ** halving
             self.u.x.array[:] = self._u_last.x.array
+            if halving == 0 and self.extrapolate and self._hist_valid:
+                # linear predictor u^n + (u^n - u^{n-1}): its residual is second order in the
+                # step, so Newton starts ~100x closer than from u^n
+                self.u.x.array[:] += self._u_last.x.array - self._u_hist.x.array
             for k in range(1, n + 1):
                 self._s.value = k / n
                 reason, its = self._newton()
@@ -432,6 +483,8 @@ class MechanicsSolver:
                     break
             if reason > 0:
                 self._accept_loads()
+                self._u_hist.x.array[:] = self._u_last.x.array
+                self._hist_valid = True
                 fnorms, _ = self.snes.getConvergenceHistory()
                 return SolveInfo(iterations, reason, _reason_name(reason), n,
                                  tuple(float(f) for f in fnorms))
@@ -440,6 +493,13 @@ class MechanicsSolver:
         raise MechanicsDivergence(
             f"mechanics Newton diverged ({_reason_name(reason)}) at t={t}, step={step}, "
             f"also with {2 ** self.max_halvings} load sub-steps")
+
+    def reset_history(self) -> None:
+        """Forget what earlier solves left behind (the kept Jacobian, the predictor's history),
+        so that what follows depends on the current state only: a run restarted from a
+        checkpoint then repeats the uninterrupted run bit for bit."""
+        self._rebuild = True
+        self._hist_valid = False
 
     def _accept_loads(self):
         self._s.value = 1.0

@@ -23,6 +23,7 @@ from dolfinx import fem
 from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 
+from emsolver import jit
 from emsolver.stimulus import Stimulus, StimulusProtocol
 from forms.monodomain import imex_forms, mass_form
 
@@ -56,11 +57,17 @@ class SolverOptions:
     multigrid hierarchy. An AMG built for a nearby SPD matrix is still an SPD preconditioner, so
     CG stays correct; only its iteration count can grow. 1 rebuilds at every reassembly.
     petsc_options: extra PETSc options (without prefix), applied last; they override the above.
+    splitting: how the cell model and the PDE share a step (both first order in dt):
+      "imex"    the seed paper's IMEX Euler: states to n+1 with v^n frozen, I_ion(v^n, states^{n+1})
+                explicit in the PDE, v changed by the PDE solve only;
+      "godunov" Lie splitting as in fenicsx-beat (theta = 1): the cell model's step moves v too,
+                v* = v^n - dt I_ion, then the PDE solve is pure diffusion from v*.
     """
     preconditioner: str = "hypre"          # "hypre" (BoomerAMG), "gamg", or "sor" (SSOR)
     rtol: float = 1e-8
     pc_rebuild_every: int = 1
     petsc_options: Mapping[str, object] = field(default_factory=dict)
+    splitting: str = "imex"
 
     def __post_init__(self):
         if self.preconditioner not in ("hypre", "gamg", "sor"):
@@ -70,6 +77,8 @@ class SolverOptions:
             raise ValueError(f"rtol must lie in (0, 1), got {self.rtol}")
         if self.pc_rebuild_every < 1:
             raise ValueError(f"pc_rebuild_every must be >= 1, got {self.pc_rebuild_every}")
+        if self.splitting not in ("imex", "godunov"):
+            raise ValueError(f"splitting must be 'imex' or 'godunov', got {self.splitting!r}")
 
 
 @dataclass(frozen=True)
@@ -152,7 +161,7 @@ class MonodomainSolver:
                 a0 = self._fibre
                 lam = ufl.sqrt(ufl.dot(a0, F.T * F * a0) / ufl.dot(a0, a0))
                 self._stretch = fem.Function(V, name="stretch")
-                self._stretch_expr = fem.Expression(lam, V.element.interpolation_points())
+                self._stretch_expr = jit.expression(lam, V.element.interpolation_points())
 
         vt, phi = ufl.TrialFunction(V), ufl.TestFunction(V)
         a, L = imex_forms(vt, phi, self.v, self.iion, self.iapp, self._dt,
@@ -160,7 +169,7 @@ class MonodomainSolver:
                           sigma_t=params.sigma_t, a0=self._fibre, F=F, w=w,
                           pullback=feedback.pullback, convection=feedback.convection,
                           lumped=params.lumped, quadrature_degree=params.quadrature_degree)
-        self._a, self._L = fem.form(a), fem.form(L)
+        self._a, self._L = jit.form(a), jit.form(L)
         self._A = fem_petsc.create_matrix(self._a)
         self._b = fem_petsc.create_vector(self._L)
         # Without pull-back or convection (S1) L = M (chi Cm v^n/dt - chi Cm I_ion + I_app) with
@@ -248,8 +257,17 @@ class MonodomainSolver:
         """(1a): cell states to n+1 with v^n; I_ion(v^n, states^{n+1}) into self.iion."""
         t0 = time.perf_counter()
         n = self._n_owned
-        self.cell_model.step(self.v.x.array[:n], dt, self.iion.x.array[:n])
-        self.iion.x.scatter_forward()
+        if self.options.splitting == "godunov":
+            # v* = v^n - dt I_ion(v^n, states^{n+1}) by the cell model; I_ion is then spent
+            states = self.cell_model.states
+            states[0] = self.v.x.array[:n]
+            self.cell_model.step_godunov(dt)
+            self.v.x.array[:n] = states[0]
+            self.v.x.scatter_forward()
+            self.iion.x.array[:] = 0.0
+        else:
+            self.cell_model.step(self.v.x.array[:n], dt, self.iion.x.array[:n])
+            self.iion.x.scatter_forward()
         self.timings["ode"] += time.perf_counter() - t0
 
     def pde_step(self, t: float, dt: float) -> None:

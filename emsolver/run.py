@@ -229,9 +229,10 @@ def run_case(cfg: RunConfig, outdir: str | Path, comm: MPI.Comm = MPI.COMM_WORLD
                  "electrical_dofs": solver.Ve.dofmap.index_map.size_global}
         if comm.rank == 0:
             atomic_write_json(outdir / "run.json", info)
+    table = tel.table(comm) if progress else ""   # collective: every rank takes part
     if progress and comm.rank == 0:
         print(f"done in {info['wall_seconds']:.1f} s; per phase (max over ranks):\n"
-              f"{tel.table(comm)}\nresults in {outdir}", flush=True)
+              f"{table}\nresults in {outdir}", flush=True)
     if cfg.output.plots:
         from .figures import plot_run
         plot_run(outdir, comm=comm)

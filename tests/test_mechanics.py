@@ -164,6 +164,32 @@ def test_stretch_dependent_tension_callable_is_solved_implicitly():
     assert solver.solve().iterations == 0
 
 
+def test_kept_jacobian_and_predictor_give_newtons_answers_with_fewer_builds():
+    """A twitch-like load history on a non-homogeneous problem (T_A varies in space, clamped
+    edge): modified Newton (kept Jacobian) from the linear predictor must land on the same
+    equilibria as full Newton from u^n, to the Newton tolerance, with far fewer Jacobians."""
+    mesh = unit_square(6)
+    Vt = fem.functionspace(mesh, ("Lagrange", 1))
+    runs = {}
+    for fast in (False, True):
+        Ta = fem.Function(Vt)
+        solver = MechanicsSolver(mesh, CardiacMaterial(), fibre=(1, 0), sheet=(0, 1),
+                                 bcs=[Fixed("left")], active_tension=Ta,
+                                 reuse_jacobian=fast, extrapolate=fast)
+        us, its = [], 0
+        for k in range(1, 101):   # rise and fall, <= 0.1 kPa per step
+            Ta.interpolate(lambda x, k=k: 2.0 * np.sin(np.pi * k / 100) * (1 + x[0] * x[1]))
+            its += solver.solve(t=float(k), step=k).iterations
+            us.append(solver.u.x.array.copy())
+        runs[fast] = (np.array(us), solver.jacobian_builds, its)
+    (u_ref, builds_ref, _), (u_fast, builds_fast, its_fast) = runs[False], runs[True]
+    scale = COMM.allreduce(np.abs(u_ref).max(), MPI.MAX)
+    diff = COMM.allreduce(np.abs(u_fast - u_ref).max(), MPI.MAX)
+    assert scale > 1e-3 and diff <= HOMOGENEOUS_RTOL * scale
+    assert builds_ref >= 100 and builds_fast <= builds_ref / 4
+    assert its_fast <= 100 * 6    # never more than stale_max_it per step
+
+
 def test_load_substepping_recovers_and_divergence_is_reported():
     Ta = 6.0
     solver, _ = active_block(Ta, petsc_options={"snes_max_it": 4})

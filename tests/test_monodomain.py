@@ -445,3 +445,27 @@ def test_s1_mass_matrix_rhs_equals_the_assembled_form(lumped):
     fp.assemble_vector(ref, s._L)
     ref.ghostUpdate(addv=_PETSc.InsertMode.ADD, mode=_PETSc.ScatterMode.REVERSE)
     assert (fast - ref).norm() <= 1e-12 * ref.norm()
+
+
+def test_godunov_splitting_of_a_uniform_tissue_is_the_cell_model_alone(comm):
+    """splitting="godunov": on a uniform tissue diffusion does nothing, so v must follow the
+    cell model's own Godunov step (v <- v - dt I_ion) point for point; an AP started by a
+    depolarised initial state makes it non-trivial. IMEX instead keeps v out of the cell step."""
+    msh = _unit_square(comm, 4)
+    V = fem.functionspace(msh, ("Lagrange", 1))
+    n = V.dofmap.index_map.size_local
+    cell = TT06(n, stim_in_Ki=False)
+    cell.states[0] = -30.0           # above threshold: the cells fire on their own
+    ref = TT06(1, stim_in_Ki=False)
+    ref.states[:, 0] = cell.states[:, 0]
+    solver = MonodomainSolver(V, MonodomainParameters(), cell, (1.0, 0.0),
+                              options=SolverOptions(splitting="godunov"))
+    dt, vmax = 0.02, -np.inf
+    for k in range(500):
+        solver.step(k * dt, dt)
+        ref.step_godunov(dt)
+        vmax = max(vmax, ref.states[0, 0])
+        np.testing.assert_allclose(solver.v.x.array[:n], ref.states[0, 0], rtol=0, atol=1e-9)
+    assert vmax > 20.0               # the AP happened
+    with pytest.raises(ValueError, match="splitting"):
+        SolverOptions(splitting="strang")

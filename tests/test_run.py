@@ -18,6 +18,16 @@ TINY = ["tissue.size=[0.2, 0.1]", "tissue.mech_cells=[4, 2]", "tissue.refinement
         'probes=[{name="A", x=[0.1, 0.05]}]', "output.electrodes=[[0.1, 0.05, 0.5]]"]
 
 
+def test_progress_report_is_collective(tmp_shared, capsys):
+    """The closing per-phase table reduces over ranks: every rank must take part (it once
+    hung a 2-rank run that had finished its steps)."""
+    cfg = load_config(None, TINY + ["case.t_end=1", "output.snapshots=[]"])
+    info = run_mod.run_case(cfg, tmp_shared, progress=True)
+    assert info["status"] == "finished"
+    out = capsys.readouterr().out
+    assert ("done in" in out) == (MPI.COMM_WORLD.rank == 0)
+
+
 def test_run_writes_every_output(tmp_shared):
     cfg = load_config(None, TINY)
     info = run_mod.run_case(cfg, tmp_shared, progress=False)

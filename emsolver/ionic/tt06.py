@@ -696,6 +696,11 @@ class TT06:
     def num_points(self) -> int:
         return self.states.shape[1]
 
+    def reset_cache(self) -> None:
+        """Drop the per-point cache (_cached_factors): the next step recomputes it from the
+        states, exactly as a freshly built model would (bit-for-bit restarts)."""
+        self._cache[:] = np.nan
+
     def _fields(self):
         # The tissue solver may have rebound or rewritten the fields; hand numba clean views.
         n = self.num_points
