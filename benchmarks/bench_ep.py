@@ -18,7 +18,8 @@ activation-time tracker (first crossing of 0 mV, linear in time). Both are stepp
 process, alternating blocks of `--block` ms, so that the load of the shared machine hits both
 alike; each block's wall and CPU time is charged to the tool that ran it.
 
-Time stepping (both first order in dt), the same splitting by default (--splitting godunov):
+Time stepping (both first order in dt), the same splitting by default (--splitting godunov;
+--splitting strang: Strang in both, beat's theta 0.5, the PDE still backward Euler):
 * emsolver (MonodomainSolver + TT06), splitting "godunov": the cell step (Rush-Larsen gates,
   forward Euler concentrations and v: v* = v^n - dt I_ion) then the diffusion solve
   chi Cm (v^{n+1} - v*)/dt - div(sigma grad v^{n+1}) = I_app(t^n).
@@ -134,7 +135,7 @@ def gotranx_tt06(out_dir: pathlib.Path) -> dict:
 class Beat(Tool):
     name = "fenicsx-beat"
 
-    def __init__(self, V, dt, pc: str, iapp: np.ndarray, model: dict):
+    def __init__(self, V, dt, pc: str, iapp: np.ndarray, model: dict, theta: float = 1.0):
         super().__init__(V, dt)
         import beat
         import ufl
@@ -165,7 +166,7 @@ class Beat(Tool):
         self.ode = beat.odesolver.DolfinODESolver(
             v_ode=v_ode, v_pde=self.pde.state, fun=fun, init_states=init, parameters=parameters,
             num_states=len(init), v_index=model["state_index"]("V"), monitor=self.monitor)
-        self.solver = beat.MonodomainSplittingSolver(pde=self.pde, ode=self.ode, theta=1.0,
+        self.solver = beat.MonodomainSplittingSolver(pde=self.pde, ode=self.ode, theta=theta,
                                                      monitor=self.monitor)
         self.v = self.pde.state
         self.activation = ActivationTimes(self.v, threshold=0.0)
@@ -201,7 +202,8 @@ def run_case(dx_mm: float, dt: float, t_end: float, block_ms: float, with_beat: 
     setup["emsolver"] = time.perf_counter() - w0
     if with_beat:
         w0 = time.perf_counter()
-        tools.append(Beat(V, dt, pc, iapp, gotranx_tt06(ROOT / ".scratch" / "bench_ep")))
+        tools.append(Beat(V, dt, pc, iapp, gotranx_tt06(ROOT / ".scratch" / "bench_ep"),
+                          theta=0.5 if splitting == "strang" else 1.0))
         setup["fenicsx-beat"] = time.perf_counter() - w0
     nsteps = int(round(t_end / dt))
     block = max(1, int(round(block_ms / dt)))
@@ -308,8 +310,10 @@ def main(argv=None) -> None:
     ap.add_argument("--pc", nargs="+", default=["hypre"], choices=sorted(PC),
                     help="preconditioner(s) of the CG solve, the same for both tools")
     ap.add_argument("--no-beat", action="store_true", help="emsolver only")
-    ap.add_argument("--splitting", default="godunov", choices=["godunov", "imex"],
-                    help="emsolver's splitting: godunov (beat's) or imex (the seed paper's)")
+    ap.add_argument("--splitting", default="godunov", choices=["godunov", "strang", "imex"],
+                    help="godunov: Lie splitting in both tools (beat theta 1); strang: Strang "
+                         "splitting in both (beat theta 0.5); imex: the seed paper's scheme in "
+                         "emsolver, Lie in beat")
     a = ap.parse_args(argv)
     import numba
     numba.set_num_threads(min(a.threads, numba.config.NUMBA_NUM_THREADS))

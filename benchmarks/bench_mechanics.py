@@ -2,8 +2,10 @@
 
     scripts/run python benchmarks/bench_mechanics.py --quick     # 10x1x1 hexes
     scripts/run python benchmarks/bench_mechanics.py             # 10x1x1, 20x2x2
-    scripts/run python benchmarks/bench_mechanics.py --full      # + 30x3x3, and pulse's own
-                                                                 # incompressible Q2-Q1 solve
+    scripts/run python benchmarks/bench_mechanics.py --full      # + 30x3x3, and both tools'
+                                                                 # incompressible Q2-Q1 solves
+    scripts/run python benchmarks/bench_mechanics.py --incompressible --cells 10 20
+                                                                 # the Q2-Q1 pair only
 
 Case (demos/land2015_beam.py): 10 x 1 x 1 mm beam of hexahedra, Guccione C = 2 kPa, b_f 8,
 b_t 2, b_fs 4, fibres along x, x = 0 clamped, follower pressure 0.004 kPa on z = 0 applied in
@@ -20,9 +22,13 @@ load J F^-T N, Newton with a full MUMPS LU solve per iteration. What differs: th
 scifem.NewtonSolver, a Python loop whose stopping test is the update norm, atol 1e-6 /
 rtol 1e-10), units (pulse converts kPa to Pa internally) and the forms' code (pulse builds
 S = 2 dW/dC with ufl.variable, emsolver its own form package).
-With --full, pulse also solves the benchmark as specified (incompressible, Q2-Q1 Taylor-Hood
-with a pressure Lagrange multiplier, pulse.Incompressible) as an accuracy reference;
-emsolver has no incompressible formulation.
+With --full (or --incompressible alone), both tools also solve the benchmark as specified:
+incompressible, Q2-Q1 Taylor-Hood with a pressure Lagrange multiplier (emsolver
+`Incompressible`, pulse.Incompressible), the same mesh, quadrature degree 4 and load steps,
+one monolithic MUMPS LU solve per Newton iteration. Formulations differ in one respect:
+pulse keeps its isochoric split W(J^-2/3 C) - p (J - 1) (its CardiacModel always applies it),
+emsolver has W(C) - p (J - 1); both are exact for J = 1, but J = 1 holds only weakly
+(against Q1 pressures), so on coarse meshes the tip z differs slightly.
 Each tool runs `--repeat` times per mesh, alternating which goes first; the best time is shown.
 fenicsx-pulse is optional (benchmarks/peer_requirements.txt); without it only emsolver runs.
 """
@@ -44,7 +50,7 @@ sys.path.insert(0, str(ROOT / "demos"))
 from land2015_beam import CONSENSUS_Z, LENGTH, PRESSURE, PROBE, WIDTH  # noqa: E402
 
 from emsolver.mechanics import Fixed, MechanicsSolver, Pressure, evaluate_at  # noqa: E402
-from forms.materials import CardiacMaterial, Guccione, VolumetricPenalty  # noqa: E402
+from forms.materials import CardiacMaterial, Guccione, Incompressible, VolumetricPenalty  # noqa: E402
 
 K_PENALTY = 100.0   # kPa, as demos/land2015_beam.py
 LOAD_STEPS = 4
@@ -58,10 +64,12 @@ def beam(cells_x: int, comm=MPI.COMM_WORLD):
                             dmesh.CellType.hexahedron)
 
 
-def run_emsolver(msh) -> dict:
+def run_emsolver(msh, incompressible: bool = False) -> dict:
+    """incompressible: the Q2-Q1 u-p solve instead of the K (J - 1)^2 penalty."""
     w0 = time.perf_counter()
+    comp = Incompressible() if incompressible else VolumetricPenalty(K=K_PENALTY)
     material = CardiacMaterial(passive=Guccione(C=2.0, b_f=8.0, b_t=2.0, b_fs=4.0),
-                               compressibility=VolumetricPenalty(K=K_PENALTY), active=None)
+                               compressibility=comp, active=None)
     solver = MechanicsSolver(msh, material, fibre=(1.0, 0.0, 0.0), bcs=[Fixed("left")],
                              loads=[Pressure("bottom", 0.0)], degree=DEGREE,
                              quadrature_degree=QUADRATURE)
@@ -72,8 +80,10 @@ def run_emsolver(msh) -> dict:
         its += solver.solve(step=k).iterations
     w2 = time.perf_counter()
     z = PROBE[2] + solver.displacement_at(PROBE)[2]
-    return dict(setup=w1 - w0, solve=w2 - w1, z=z, newton=its,
-                dofs=solver.V.dofmap.index_map.size_global * 3)
+    dofs = solver.V.dofmap.index_map.size_global * 3
+    if solver.p is not None:
+        dofs += solver.Q.dofmap.index_map.size_global
+    return dict(setup=w1 - w0, solve=w2 - w1, z=z, newton=its, dofs=dofs)
 
 
 def run_pulse(msh, variant: str = "same") -> dict:
@@ -159,6 +169,8 @@ def main(argv=None):
     ap.add_argument("--cells", type=int, nargs="+", default=None, help="cells along x")
     ap.add_argument("--repeat", type=int, default=2, help="runs per tool and mesh (best shown)")
     ap.add_argument("--no-pulse", action="store_true")
+    ap.add_argument("--incompressible", action="store_true",
+                    help="only the incompressible Q2-Q1 pair (emsolver and pulse)")
     a = ap.parse_args(argv)
     logging.getLogger("pulse").setLevel(logging.WARNING)
     with_pulse = not a.no_pulse
@@ -179,15 +191,13 @@ def main(argv=None):
     for nx in cells:
         n = max(1, nx // 10)
         msh = beam(nx)
+        if a.incompressible:
+            compare_incompressible(msh, nx, a.repeat, with_pulse)
+            continue
         tools = [("emsolver", run_emsolver)]
         if with_pulse:
             tools.append(("fenicsx-pulse", run_pulse))
-        best: dict[str, dict] = {}
-        for r in range(a.repeat):
-            for name, fn in (tools if r % 2 == 0 else tools[::-1]):
-                res = fn(msh)
-                if name not in best or res["solve"] < best[name]["solve"]:
-                    best[name] = res
+        best = best_of(tools, msh, a.repeat)
         for name, _ in tools:
             res = best[name]
             print(f"{f'{nx}x{n}x{n}':>8} {name + ' (same)' if with_pulse else name:<22} "
@@ -199,15 +209,43 @@ def main(argv=None):
                   f"setup+solve {(p['setup'] + p['solve']) / (e['setup'] + e['solve']):.2f}; "
                   f"z emsolver - pulse = {e['z'] - p['z']:+.2e} mm "
                   f"({e['z'] / p['z'] - 1:+.2e} relative)", flush=True)
-            extra = [("split", "pulse (isochoric split)")]
-            if a.full:
-                extra.append(("incompressible", "pulse incompr. Q2-Q1"))
-            for variant, label in extra:
-                res = run_pulse(msh, variant)
-                print(f"{f'{nx}x{n}x{n}':>8} {label:<22} {res['dofs']:>7} "
-                      f"{res['setup']:>8.2f} {res['solve']:>8.2f} {res['newton']:>6} "
-                      f"{res['z']:>8.4f} {(res['z'] - CONSENSUS_Z) / CONSENSUS_Z:>+8.2%}",
-                      flush=True)
+            row(nx, "pulse (isochoric split)", run_pulse(msh, "split"))
+        if a.full:
+            compare_incompressible(msh, nx, a.repeat, with_pulse)
+
+
+def best_of(tools, msh, repeat):
+    """Best (smallest solve time) of `repeat` runs per tool, alternating which goes first."""
+    best: dict[str, dict] = {}
+    for r in range(repeat):
+        for name, fn in (tools if r % 2 == 0 else tools[::-1]):
+            res = fn(msh)
+            if name not in best or res["solve"] < best[name]["solve"]:
+                best[name] = res
+    return best
+
+
+def row(nx, label, res):
+    n = max(1, nx // 10)
+    print(f"{f'{nx}x{n}x{n}':>8} {label:<22} {res['dofs']:>7} "
+          f"{res['setup']:>8.2f} {res['solve']:>8.2f} {res['newton']:>6} "
+          f"{res['z']:>8.4f} {(res['z'] - CONSENSUS_Z) / CONSENSUS_Z:>+8.2%}", flush=True)
+
+
+def compare_incompressible(msh, nx, repeat, with_pulse):
+    """emsolver and pulse, both incompressible Q2-Q1, best of `repeat`, and their ratio."""
+    tools = [("emsolver", lambda m: run_emsolver(m, incompressible=True))]
+    if with_pulse:
+        tools.append(("fenicsx-pulse", lambda m: run_pulse(m, "incompressible")))
+    best = best_of(tools, msh, repeat)
+    row(nx, "emsolver incomp. Q2-Q1", best["emsolver"])
+    if with_pulse:
+        row(nx, "pulse incompr. Q2-Q1", best["fenicsx-pulse"])
+        e, p = best["emsolver"], best["fenicsx-pulse"]
+        print(f"{'':>8} incompressible ratio pulse/emsolver: solve time "
+              f"{p['solve'] / e['solve']:.2f}, setup+solve "
+              f"{(p['setup'] + p['solve']) / (e['setup'] + e['solve']):.2f}; "
+              f"z emsolver - pulse = {e['z'] - p['z']:+.2e} mm", flush=True)
 
 
 if __name__ == "__main__":

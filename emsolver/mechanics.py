@@ -24,6 +24,14 @@ rebuilt when a solve with the kept one needs more than `stale_max_it` iterations
 then continues from where it stopped with a fresh one), and before the next step when a solve
 needed more than `stale_max_it // 2`. Convergence is tested on the residual as always, so the
 answer is the same to the Newton tolerances.
+
+With `CardiacMaterial(compressibility=Incompressible())` the problem is the mixed u-p one
+(forms/mechanics.py): Taylor-Hood, vector Q_k displacement and scalar Q_(k-1) pressure
+(degree = k >= 2), one monolithic saddle-point system solved by the same SNES with MUMPS LU.
+Boundary conditions act on the displacement sub-space. `solver.u` stays a displacement
+Function (a collapsed copy of the mixed unknown, refreshed at every Newton iterate and read
+back before each solve, so it may be set as in the penalty case) and `solver.p` is the
+pressure (kPa).
 """
 from dataclasses import dataclass
 from typing import Callable, Optional, Sequence, Union
@@ -225,6 +233,16 @@ class MechanicsSolver:
             raise ValueError(f"max_halvings must be an integer >= 0, got {max_halvings!r}")
         if not (isinstance(stale_max_it, int) and stale_max_it >= 1):
             raise ValueError(f"stale_max_it must be an integer >= 1, got {stale_max_it!r}")
+        self._mixed = material.needs_pressure
+        if self._mixed:
+            # Q_k - Q_(k-1) is inf-sup stable for k >= 2; Q1 - Q0 is not (pressure modes)
+            if degree < 2:
+                raise ValueError("Incompressible needs degree >= 2 (Taylor-Hood Q_k-Q_(k-1)), "
+                                 f"got degree={degree}")
+            pc = {**DIRECT, **(petsc_options or {})}.get("pc_type")
+            if pc != "lu":  # GAMG and the like do not handle the zero pressure block
+                raise ValueError("Incompressible needs a direct solve (pc_type lu) for its "
+                                 f"saddle-point system, got pc_type={pc!r}")
         self.mesh = mesh
         self.material = material
         self.max_halvings = max_halvings
@@ -236,8 +254,26 @@ class MechanicsSolver:
         if mesh.topology.dim != gdim:
             raise ValueError("MechanicsSolver needs a mesh whose topological and geometric "
                              f"dimensions agree, got {mesh.topology.dim} and {gdim}")
-        self.V = fem.functionspace(mesh, ("Lagrange", degree, (gdim,)))
-        self.u = fem.Function(self.V, name="displacement")
+        if self._mixed:
+            cell = mesh.basix_cell()
+            self.W = fem.functionspace(mesh, basix.ufl.mixed_element([
+                basix.ufl.element("Lagrange", cell, degree, shape=(gdim,)),
+                basix.ufl.element("Lagrange", cell, degree - 1)]))
+            self._w = fem.Function(self.W)          # the unknown (u, p) Newton solves for
+            self.V, u_map = self.W.sub(0).collapse()
+            self.Q, p_map = self.W.sub(1).collapse()
+            self._u_map, self._p_map = np.asarray(u_map), np.asarray(p_map)
+            self.u = fem.Function(self.V, name="displacement")
+            self.p = fem.Function(self.Q, name="pressure")
+            self._Vu = self.W.sub(0)                # where displacement BCs act
+            u_form, p_form = ufl.split(self._w)
+        else:
+            self.V = fem.functionspace(mesh, ("Lagrange", degree, (gdim,)))
+            self.u = fem.Function(self.V, name="displacement")
+            self.W, self.Q, self.p = None, None, None
+            self._Vu = self.V
+            self._w = self.u
+            u_form = self.u
         self.a0 = self._direction(fibre, "fibre")
         self.t0 = None if sheet is None else self._direction(sheet, "sheet")
 
@@ -255,7 +291,7 @@ class MechanicsSolver:
             # tension solved implicitly with the mechanics); Newton sees dT_A/du. The last
             # converged T_A is kept at the residual's quadrature points, where the ramp acts.
             self.active_tension = None
-            Ta_target = active_tension(self.u)
+            Ta_target = active_tension(u_form)
             if not (isinstance(Ta_target, ufl.core.expr.Expr) and Ta_target.ufl_shape == ()):
                 raise ValueError("a callable active_tension must return a scalar UFL expression")
             Vq = fem.functionspace(mesh, basix.ufl.quadrature_element(
@@ -293,20 +329,28 @@ class MechanicsSolver:
 
         self.bcs = [bc for spec in bcs for bc in self._dirichlet(spec)]
 
-        v = ufl.TestFunction(self.V)
-        du = ufl.TrialFunction(self.V)
         dx = ufl.Measure("dx", domain=mesh, metadata=metadata)
-        self.residual_form = weak.residual(self.u, v, material, self.a0, self.t0, Ta,
-                                           pressures, dx)
-        self.jacobian_form = weak.jacobian(self.residual_form, self.u, du)
+        if self._mixed:
+            v, q = ufl.TestFunctions(self.W)
+            self.residual_form = weak.incompressible_residual(
+                u_form, p_form, v, q, material, self.a0, self.t0, Ta, pressures, dx)
+            self.jacobian_form = weak.jacobian(self.residual_form, self._w,
+                                               ufl.TrialFunction(self.W))
+        else:
+            v = ufl.TestFunction(self.V)
+            du = ufl.TrialFunction(self.V)
+            self.residual_form = weak.residual(self.u, v, material, self.a0, self.t0, Ta,
+                                               pressures, dx)
+            self.jacobian_form = weak.jacobian(self.residual_form, self.u, du)
         self._F = jit.form(self.residual_form)
         self._J = jit.form(self.jacobian_form)
         self._b = dolfinx.fem.petsc.create_vector(self._F)
         self._A = dolfinx.fem.petsc.create_matrix(self._J)
         self._x = self._b.duplicate()
         self._x0 = self._b.duplicate()
-        self._u_last = fem.Function(self.V)
-        self._u_hist = fem.Function(self.V)   # the converged u one solve before u_last
+        # states of the unknown (u, or (u, p) when mixed)
+        self._u_last = fem.Function(self._w.function_space)
+        self._u_hist = fem.Function(self._w.function_space)  # converged one solve before
         self._hist_valid = False
         self.snes = self._create_snes(petsc_options)
 
@@ -329,13 +373,12 @@ class MechanicsSolver:
             value = np.zeros(gdim) if spec.value is None else np.asarray(spec.value, float)
             if value.shape != (gdim,):
                 raise ValueError(f"Fixed value must have length {gdim}, got {spec.value}")
-            dofs = fem.locate_dofs_topological(self.V, fdim, boundary_facets(self.mesh, spec.where))
-            return [fem.dirichletbc(value.astype(PETSc.ScalarType), dofs, self.V)]
+            return [self._bc(self._Vu, fdim, boundary_facets(self.mesh, spec.where),
+                             value.astype(PETSc.ScalarType))]
         if isinstance(spec, Roller):
             self._check_component(spec.component)
-            Vc = self.V.sub(spec.component)
-            dofs = fem.locate_dofs_topological(Vc, fdim, boundary_facets(self.mesh, spec.where))
-            return [fem.dirichletbc(PETSc.ScalarType(spec.value), dofs, Vc)]
+            return [self._bc(self._Vu.sub(spec.component), fdim,
+                             boundary_facets(self.mesh, spec.where), PETSc.ScalarType(spec.value))]
         if isinstance(spec, PinnedPoint):
             point = np.asarray(spec.point, float)
             if point.shape != (gdim,):
@@ -350,11 +393,21 @@ class MechanicsSolver:
             bcs = []
             for c in comps:
                 self._check_component(c)
-                Vc = self.V.sub(c)
-                dofs = fem.locate_dofs_topological(Vc, 0, vertices)
-                bcs.append(fem.dirichletbc(PETSc.ScalarType(0.0), dofs, Vc))
+                bcs.append(self._bc(self._Vu.sub(c), 0, vertices, PETSc.ScalarType(0.0)))
             return bcs
         raise ValueError(f"unknown boundary condition spec {spec!r}")
+
+    def _bc(self, V, dim, entities, value):
+        """Constant Dirichlet value on the dofs of (sub-)space V on the entities."""
+        if not self._mixed:
+            return fem.dirichletbc(value, fem.locate_dofs_topological(V, dim, entities), V)
+        # a sub-space of the mixed space: dolfinx wants the value as a Function on the
+        # collapsed sub-space, and the dofs in both numberings
+        Vc, _ = V.collapse()
+        g = fem.Function(Vc)
+        g.x.array.reshape(-1, Vc.dofmap.index_map_bs)[:] = value
+        dofs = fem.locate_dofs_topological((V, Vc), dim, entities)
+        return fem.dirichletbc(g, dofs, V)
 
     def _check_component(self, c):
         if not (isinstance(c, int) and 0 <= c < self.mesh.geometry.dim):
@@ -411,8 +464,22 @@ class MechanicsSolver:
     def _set_u(self, x):
         # ghosts of x are read by apply_lifting (x0), so update them too
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
-        x.copy(self.u.x.petsc_vec)
-        self.u.x.scatter_forward()
+        x.copy(self._w.x.petsc_vec)
+        self._w.x.scatter_forward()
+        self._split_out()
+
+    def _split_out(self):
+        """Mixed: copy (u, p) of the unknown into solver.u and solver.p (ghosts included:
+        the collapse maps cover owned and ghost dofs alike)."""
+        if self._mixed:
+            self.u.x.array[:] = self._w.x.array[self._u_map]
+            self.p.x.array[:] = self._w.x.array[self._p_map]
+
+    def _join_in(self):
+        """Mixed: the unknown from solver.u and solver.p (which callers may have set)."""
+        if self._mixed:
+            self._w.x.array[self._u_map] = self.u.x.array
+            self._w.x.array[self._p_map] = self.p.x.array
 
     def _assemble_residual(self, snes, x, b):
         self._set_u(x)
@@ -443,7 +510,7 @@ class MechanicsSolver:
         return self.snes.getConvergedReason(), self.snes.getIterationNumber()
 
     def _newton(self):
-        self.u.x.petsc_vec.copy(self._x)
+        self._w.x.petsc_vec.copy(self._x)
         max_it = self._max_it
         if not self.reuse_jacobian:
             reason, its = self._snes_solve("every", max_it)
@@ -466,15 +533,17 @@ class MechanicsSolver:
         """Solve for u at the current loads, from the current u.
 
         t, step: only used to name the failure in `MechanicsDivergence`."""
-        self._u_last.x.array[:] = self.u.x.array
+        self._join_in()
+        w = self._w   # the unknown: u itself, or (u, p) when mixed
+        self._u_last.x.array[:] = w.x.array
         iterations = 0
         for halving in range(self.max_halvings + 1):
             n = 2 ** halving
-            self.u.x.array[:] = self._u_last.x.array
+            w.x.array[:] = self._u_last.x.array
             if halving == 0 and self.extrapolate and self._hist_valid:
                 # linear predictor u^n + (u^n - u^{n-1}): its residual is second order in the
                 # step, so Newton starts ~100x closer than from u^n
-                self.u.x.array[:] += self._u_last.x.array - self._u_hist.x.array
+                w.x.array[:] += self._u_last.x.array - self._u_hist.x.array
             for k in range(1, n + 1):
                 self._s.value = k / n
                 reason, its = self._newton()
@@ -488,7 +557,8 @@ class MechanicsSolver:
                 fnorms, _ = self.snes.getConvergenceHistory()
                 return SolveInfo(iterations, reason, _reason_name(reason), n,
                                  tuple(float(f) for f in fnorms))
-        self.u.x.array[:] = self._u_last.x.array
+        w.x.array[:] = self._u_last.x.array
+        self._split_out()
         self._s.value = 1.0
         raise MechanicsDivergence(
             f"mechanics Newton diverged ({_reason_name(reason)}) at t={t}, step={step}, "
@@ -519,8 +589,11 @@ class MechanicsSolver:
         return kinematics.fibre_stretch(self.deformation_gradient(), self.a0)
 
     def first_piola(self):
-        """UFL expression of P = F S at the current u and loads."""
+        """UFL expression of P = F S at the current u (and p) and loads."""
         Ta = self._Ta_expr
+        if self._mixed:
+            return self.material.first_piola(self.deformation_gradient(), self.a0, self.t0, Ta,
+                                             self.p)
         return self.material.first_piola(self.deformation_gradient(), self.a0, self.t0, Ta)
 
     def displacement_at(self, point):

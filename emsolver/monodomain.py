@@ -61,7 +61,10 @@ class SolverOptions:
       "imex"    the seed paper's IMEX Euler: states to n+1 with v^n frozen, I_ion(v^n, states^{n+1})
                 explicit in the PDE, v changed by the PDE solve only;
       "godunov" Lie splitting as in fenicsx-beat (theta = 1): the cell model's step moves v too,
-                v* = v^n - dt I_ion, then the PDE solve is pure diffusion from v*.
+                v* = v^n - dt I_ion, then the PDE solve is pure diffusion from v*;
+      "strang"  Strang splitting (fenicsx-beat's default theta = 0.5): a Godunov cell step of
+                dt/2, the diffusion solve over dt, another cell step of dt/2. Pure
+                electrophysiology only (`step`), as its cell steps straddle the PDE solve.
     """
     preconditioner: str = "hypre"          # "hypre" (BoomerAMG), "gamg", or "sor" (SSOR)
     rtol: float = 1e-8
@@ -77,8 +80,9 @@ class SolverOptions:
             raise ValueError(f"rtol must lie in (0, 1), got {self.rtol}")
         if self.pc_rebuild_every < 1:
             raise ValueError(f"pc_rebuild_every must be >= 1, got {self.pc_rebuild_every}")
-        if self.splitting not in ("imex", "godunov"):
-            raise ValueError(f"splitting must be 'imex' or 'godunov', got {self.splitting!r}")
+        if self.splitting not in ("imex", "godunov", "strang"):
+            raise ValueError("splitting must be 'imex', 'godunov' or 'strang', got "
+                             f"{self.splitting!r}")
 
 
 @dataclass(frozen=True)
@@ -257,14 +261,11 @@ class MonodomainSolver:
         """(1a): cell states to n+1 with v^n; I_ion(v^n, states^{n+1}) into self.iion."""
         t0 = time.perf_counter()
         n = self._n_owned
+        if self.options.splitting == "strang":
+            raise ValueError("Strang splitting straddles the PDE solve: use step(), not "
+                             "ode_step() + pde_step()")
         if self.options.splitting == "godunov":
-            # v* = v^n - dt I_ion(v^n, states^{n+1}) by the cell model; I_ion is then spent
-            states = self.cell_model.states
-            states[0] = self.v.x.array[:n]
-            self.cell_model.step_godunov(dt)
-            self.v.x.array[:n] = states[0]
-            self.v.x.scatter_forward()
-            self.iion.x.array[:] = 0.0
+            self._cell_godunov(dt)
         else:
             self.cell_model.step(self.v.x.array[:n], dt, self.iion.x.array[:n])
             self.iion.x.scatter_forward()
@@ -305,8 +306,27 @@ class MonodomainSolver:
         self.timings["ksp_iterations"] += self._ksp.getIterationNumber()
         self.timings["steps"] += 1
 
+    def _cell_godunov(self, dt: float) -> None:
+        # v* = v - dt I_ion(v, states^{n+1}) by the cell model; I_ion is then spent
+        n = self._n_owned
+        states = self.cell_model.states
+        states[0] = self.v.x.array[:n]
+        self.cell_model.step_godunov(dt)
+        self.v.x.array[:n] = states[0]
+        self.v.x.scatter_forward()
+        self.iion.x.array[:] = 0.0
+
     def step(self, t: float, dt: float) -> None:
         """One step of pure electrophysiology from t to t + dt."""
+        if self.options.splitting == "strang":
+            t0 = time.perf_counter()
+            self._cell_godunov(0.5 * dt)
+            self.timings["ode"] += time.perf_counter() - t0
+            self.pde_step(t, dt)
+            t0 = time.perf_counter()
+            self._cell_godunov(0.5 * dt)
+            self.timings["ode"] += time.perf_counter() - t0
+            return
         self.ode_step(t, dt)
         self.pde_step(t, dt)
 

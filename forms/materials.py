@@ -3,7 +3,8 @@
 Each piece is a small frozen dataclass with one job:
 
 * a passive law gives a strain energy W_P(C; a0, t0),
-* a compressibility law gives W_V(J),
+* a compressibility law gives W_V(J) -- or, for `Incompressible`, W_V(J; p) = -p (J - 1)
+  with p a pressure field (Lagrange multiplier) that the solver adds as an unknown,
 * the active law gives the active second Piola-Kirchhoff stress S_A(F; a0, T_A) directly
   (it has no strain energy: T_A comes from the cell model).
 
@@ -13,7 +14,7 @@ the seed paper's S_ij = (dW/dE_ij + dW/dE_ji)/2 because dE = dC/2. P = F S.
 Units: stresses and moduli in kPa; exponents b_* dimensionless.
 """
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import ClassVar, Protocol
 
 import ufl
 
@@ -32,6 +33,9 @@ class PassiveLaw(Protocol):
 
 
 class CompressibilityLaw(Protocol):
+    # True when W_V needs a pressure unknown p: strain_energy(J, p) then (a mixed u-p solve)
+    needs_pressure: bool
+
     def strain_energy(self, J):
         """W_V in kPa as a UFL expression of J."""
 
@@ -118,12 +122,35 @@ class VolumetricPenalty:
     """
 
     K: float = 100.0
+    needs_pressure: ClassVar[bool] = False
 
     def __post_init__(self):
         _require_positive("K", self.K)
 
     def strain_energy(self, J):
         return self.K * (J - 1) ** 2
+
+
+@dataclass(frozen=True)
+class Incompressible:
+    """Exact incompressibility J = 1 by a pressure Lagrange multiplier p (kPa):
+
+        W_V(J; p) = -p (J - 1),  so  S_V = 2 dW_V/dC = -p J C^-1,  P_V = -p J F^-T,
+
+    p the hydrostatic pressure (positive in compression); d/dp of the total energy gives back
+    the constraint J - 1 = 0. There is no parameter: the solver supplies p as a field, with
+    a Taylor-Hood pair (vector Q_k displacement, scalar Q_(k-1) pressure, k >= 2) for
+    inf-sup stability. The passive law is kept as it is (no isochoric split): with J = 1 the
+    split would change nothing in the exact solution, only the meaning of p.
+    """
+
+    needs_pressure: ClassVar[bool] = True
+
+    def strain_energy(self, J, p=None):
+        if p is None:
+            raise ValueError("Incompressible needs the pressure field p (a mixed u-p problem, "
+                             "as MechanicsSolver builds with degree >= 2)")
+        return -p * (J - 1)
 
 
 # --------------------------------------------------------------------------------------------
@@ -164,19 +191,33 @@ class CardiacMaterial:
     compressibility: CompressibilityLaw = field(default_factory=VolumetricPenalty)
     active: ActiveFibreStress = field(default_factory=ActiveFibreStress)
 
-    def strain_energy(self, C, a0, t0=None):
-        """W = W_P + W_V, with J = sqrt(det C) so that W is a function of C alone."""
-        J = ufl.sqrt(ufl.det(C))
-        return self.passive.strain_energy(C, a0, t0) + self.compressibility.strain_energy(J)
+    @property
+    def needs_pressure(self):
+        """True for a mixed u-p law (Incompressible): p must be passed to the methods below."""
+        return bool(getattr(self.compressibility, "needs_pressure", False))
 
-    def second_piola(self, F, a0, t0=None, Ta=0.0):
+    def strain_energy(self, C, a0, t0=None, p=None):
+        """W = W_P + W_V, with J = sqrt(det C) so that W is a function of C alone.
+
+        p: the pressure field, only for a law with needs_pressure (Incompressible)."""
+        J = ufl.sqrt(ufl.det(C))
+        if self.needs_pressure:
+            W_V = self.compressibility.strain_energy(J, p)
+        else:
+            if p is not None:
+                raise ValueError(f"{type(self.compressibility).__name__} takes no pressure "
+                                 "field p")
+            W_V = self.compressibility.strain_energy(J)
+        return self.passive.strain_energy(C, a0, t0) + W_V
+
+    def second_piola(self, F, a0, t0=None, Ta=0.0, p=None):
         """S = 2 sym(dW/dC) + S_A."""
         C = ufl.variable(kinematics.right_cauchy_green(F))
-        S = 2 * ufl.sym(ufl.diff(self.strain_energy(C, a0, t0), C))
+        S = 2 * ufl.sym(ufl.diff(self.strain_energy(C, a0, t0, p), C))
         if self.active is not None:
             S = S + self.active.second_piola(F, a0, Ta)
         return S
 
-    def first_piola(self, F, a0, t0=None, Ta=0.0):
+    def first_piola(self, F, a0, t0=None, Ta=0.0, p=None):
         """P = F S."""
-        return F * self.second_piola(F, a0, t0, Ta)
+        return F * self.second_piola(F, a0, t0, Ta, p)

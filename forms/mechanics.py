@@ -7,10 +7,33 @@ Residual in the reference configuration, for test functions v vanishing on Diric
 the second term being a follower pressure p_k (kPa, positive pushes into the body) on the
 deformed boundary, pulled back by Nanson's formula n da = J F^-T N dA. Traction-free
 elsewhere (the seed paper's n^T F S = 0).
+
+Exactly incompressible material (`materials.Incompressible`, W_V = -p (J - 1)): the
+hydrostatic pressure p is a second unknown, and the residual is the first variation of the
+energy in (u, p) in the directions (v, q) plus the follower load:
+
+    R(u, p; v, q) = int F S(u, p) : grad v dX + [follower terms] - int q (J - 1) dX,
+
+S(u, p) = S_P + S_A - p J C^-1. The Jacobian of the volume terms is symmetric (indefinite: a
+saddle point, which needs a direct solver or a block preconditioner).
 """
 import ufl
 
 from forms import kinematics
+
+
+def _momentum(u, v, material, a0, t0, Ta, pressures, dx, p=None):
+    F = kinematics.deformation_gradient(u)
+    P = material.first_piola(F, a0, t0, Ta, p) if p is not None else \
+        material.first_piola(F, a0, t0, Ta)
+    R = ufl.inner(P, ufl.grad(v)) * dx
+    if pressures:
+        J = kinematics.jacobian(F)
+        # u may be a component of a mixed Function (ufl.split): take the mesh from the form
+        N = ufl.FacetNormal(ufl.domain.extract_unique_domain(u))
+        for pk, ds in pressures:
+            R += pk * J * ufl.inner(ufl.inv(F).T * N, v) * ds
+    return R
 
 
 def residual(u, v, material, a0, t0=None, Ta=0.0, pressures=(), dx=None):
@@ -20,17 +43,24 @@ def residual(u, v, material, a0, t0=None, Ta=0.0, pressures=(), dx=None):
     dx: the volume measure (e.g. with a quadrature degree); default ufl.dx.
     """
     dx = dx if dx is not None else ufl.dx
-    F = kinematics.deformation_gradient(u)
-    P = material.first_piola(F, a0, t0, Ta)
-    R = ufl.inner(P, ufl.grad(v)) * dx
-    if pressures:
-        J = kinematics.jacobian(F)
-        N = ufl.FacetNormal(u.ufl_function_space().ufl_domain())
-        for p, ds in pressures:
-            R += p * J * ufl.inner(ufl.inv(F).T * N, v) * ds
-    return R
+    return _momentum(u, v, material, a0, t0, Ta, pressures, dx)
+
+
+def incompressible_residual(u, p, v, q, material, a0, t0=None, Ta=0.0, pressures=(), dx=None):
+    """R(u, p; v, q) of the mixed u-p problem (module docstring) as a UFL form.
+
+    u, p: the displacement and the pressure (e.g. ufl.split of a mixed Function), v, q their
+    test functions; material must have an Incompressible compressibility. Other arguments as
+    for `residual`; the constraint is integrated with the same dx."""
+    if not material.needs_pressure:
+        raise ValueError("incompressible_residual needs a material whose compressibility "
+                         "takes a pressure field (Incompressible)")
+    dx = dx if dx is not None else ufl.dx
+    J = kinematics.jacobian(kinematics.deformation_gradient(u))
+    return _momentum(u, v, material, a0, t0, Ta, pressures, dx, p) - q * (J - 1) * dx
 
 
 def jacobian(R, u, du):
-    """Consistent tangent dR/du[du] by automatic differentiation."""
+    """Consistent tangent dR/du[du] by automatic differentiation (u: a Function, also a
+    mixed one, du a TrialFunction of its space)."""
     return ufl.derivative(R, u, du)

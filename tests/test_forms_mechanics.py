@@ -12,7 +12,8 @@ from ufl.algorithms.apply_algebra_lowering import apply_algebra_lowering
 from ufl.algorithms.apply_derivatives import apply_derivatives
 
 from forms import kinematics
-from forms.materials import (ActiveFibreStress, CardiacMaterial, Guccione,
+from forms import mechanics as weak
+from forms.materials import (ActiveFibreStress, CardiacMaterial, Guccione, Incompressible,
                              OrthotropicExponential, VolumetricPenalty)
 
 pytestmark = pytest.mark.serial
@@ -98,6 +99,30 @@ def test_guccione_equals_paper_law_in_2d_with_converted_parameters():
     np.testing.assert_allclose(S[0], S[1], rtol=RTOL, atol=RTOL * np.abs(S[1]).max())
     # the documented default of the paper law is exactly this conversion
     assert OrthotropicExponential() == p
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_incompressible_second_piola_is_passive_minus_p_J_C_inverse(dim):
+    """W = W_P(C) - p (J - 1): S = S_P - p J C^-1 at a J != 1 state (the constraint holds
+    only at the solution, the stress formula everywhere)."""
+    law = OrthotropicExponential(c=0.88, b_l=4.6, b_t=0.9, b_lt=0.8)
+    F, (a, t) = deformation(dim), frame(dim)[:2]
+    p = -3.25
+    args = (ufl_const(F), ufl_const(a), ufl_const(t))
+    S_P = evaluate(CardiacMaterial(law, VolumetricPenalty(1.0), None).second_piola(*args))
+    J = np.linalg.det(F)
+    S_P -= 2 * 1.0 * (J - 1) * J * np.linalg.inv(F.T @ F)  # drop the penalty's part
+    S_hand = S_P - p * J * np.linalg.inv(F.T @ F)
+    material = CardiacMaterial(law, Incompressible(), None)
+    assert material.needs_pressure and not CardiacMaterial().needs_pressure
+    S = evaluate(material.second_piola(*args, p=ufl.as_ufl(p)))
+    np.testing.assert_allclose(S, S_hand, rtol=1e-11, atol=1e-11 * np.abs(S_hand).max())
+    with pytest.raises(ValueError, match="needs the pressure"):
+        material.second_piola(*args)
+    with pytest.raises(ValueError, match="takes no pressure"):
+        CardiacMaterial(law).second_piola(*args, p=ufl.as_ufl(p))
+    with pytest.raises(ValueError, match="Incompressible"):
+        weak.incompressible_residual(None, None, None, None, CardiacMaterial(law), None)
 
 
 @pytest.mark.parametrize("dim", [2, 3])

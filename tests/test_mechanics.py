@@ -19,7 +19,8 @@ from dolfinx import mesh as dmesh
 from emsolver.mechanics import (ITERATIVE, Fixed, MechanicsDivergence, MechanicsSolver,
                                 PinnedPoint, Pressure, Roller, boundary_measure)
 from forms import kinematics
-from forms.materials import CardiacMaterial, Guccione, OrthotropicExponential, VolumetricPenalty
+from forms.materials import (CardiacMaterial, Guccione, Incompressible, OrthotropicExponential,
+                             VolumetricPenalty)
 
 COMM = MPI.COMM_WORLD
 PAPER = OrthotropicExponential()  # documented defaults (Guccione 1995 set, converted)
@@ -333,3 +334,88 @@ def test_bad_inputs_raise():
         MechanicsSolver(mesh, "guccione", fibre=(1, 0))
     with pytest.raises(ValueError, match="degree"):
         MechanicsSolver(mesh, CardiacMaterial(), fibre=(1, 0), sheet=(0, 1), degree=0)
+
+
+# Exactly incompressible (mixed u-p, Taylor-Hood) -------------------------------------------
+def incompressible_paper_state(l1, Ta=0.0):
+    """Plane strain, J = 1: l2 = 1/l1. S = S_P - p C^-1 + S_A with S_A,11 = Ta/l1^2, and
+    S22 = 2 c b_t (l2^2 - 1) e^Q - p / l2^2 = 0 (traction-free lateral faces) gives the
+    pressure p = 2 c b_t (l2^2 - 1) e^Q l2^2. Returns (l2, p, S11)."""
+    law = PAPER
+    l2 = 1.0 / l1
+    Q = law.b_l * (l1 ** 2 - 1) ** 2 + law.b_t * (l2 ** 2 - 1) ** 2
+    p = 2 * law.c * law.b_t * (l2 ** 2 - 1) * np.exp(Q) * l2 ** 2
+    S11 = 2 * law.c * law.b_l * (l1 ** 2 - 1) * np.exp(Q) - p / l1 ** 2 + Ta / l1 ** 2
+    return l2, p, S11
+
+
+def test_incompressible_uniaxial_stretch_keeps_volume_and_matches_analytic_pressure():
+    l1 = 1.1
+    solver = MechanicsSolver(unit_square(), CardiacMaterial(compressibility=Incompressible()),
+                             fibre=(1, 0), sheet=(0, 1), degree=2,
+                             bcs=[Roller("left", 0), Roller("bottom", 1),
+                                  Roller("right", 0, value=l1 - 1)])
+    solver.solve()
+    l2, p, S11 = incompressible_paper_state(l1)
+    assert p < 0 < S11  # lateral contraction is resisted by the sheet term: p is a tension
+    assert 1 + solver.displacement_at((1.0, 1.0))[1] == pytest.approx(l2, rel=HOMOGENEOUS_RTOL)
+    assert solver.p.function_space.ufl_element().embedded_superdegree == 1  # Q2-Q1
+    area = integral(fem.Constant(solver.mesh, 1.0), ufl.dx)
+    assert integral(solver.p, ufl.dx) / area == pytest.approx(p, rel=HOMOGENEOUS_RTOL)
+    J = kinematics.jacobian(solver.deformation_gradient())
+    assert np.sqrt(integral((J - 1) ** 2, ufl.dx)) < HOMOGENEOUS_RTOL
+    P = mean_first_piola(solver)
+    np.testing.assert_allclose(P, [[l1 * S11, 0], [0, 0]], rtol=HOMOGENEOUS_RTOL,
+                               atol=HOMOGENEOUS_RTOL * l1 * S11)
+
+
+def test_incompressible_active_contraction_with_pinned_point_and_kept_jacobian():
+    """Free active contraction (Roller + PinnedPoint on the displacement sub-space), T_A
+    ramped over steps with the kept Jacobian and the predictor: S11 = 0 at J = 1."""
+    mesh = unit_square()
+    Ta = fem.Function(fem.functionspace(mesh, ("Lagrange", 1)))
+    solver = MechanicsSolver(mesh, CardiacMaterial(compressibility=Incompressible()),
+                             fibre=(1, 0), sheet=(0, 1), degree=2, active_tension=Ta,
+                             bcs=[Roller("left", 0), PinnedPoint((0.0, 0.0), (1,))],
+                             reuse_jacobian=True, extrapolate=True)
+    for k in range(1, 5):
+        Ta.x.array[:] = 0.5 * k
+        solver.solve(step=k)
+    lam = brentq(lambda l1: incompressible_paper_state(l1, Ta=2.0)[2], 0.5, 1.0, xtol=1e-15)
+    assert lam < 0.95
+    assert 1 + solver.displacement_at((1.0, 0.5))[0] == pytest.approx(lam, rel=HOMOGENEOUS_RTOL)
+    u = solver.displacement_at((1.0, 1.0)) - solver.displacement_at((1.0, 0.0))
+    assert 1 + u[1] == pytest.approx(1 / lam, rel=HOMOGENEOUS_RTOL)
+    area = integral(fem.Constant(mesh, 1.0), ufl.dx)
+    assert integral(solver.stretch(), ufl.dx) / area == pytest.approx(lam, rel=HOMOGENEOUS_RTOL)
+    p = incompressible_paper_state(lam, Ta=2.0)[1]
+    assert integral(solver.p, ufl.dx) / area == pytest.approx(p, rel=HOMOGENEOUS_RTOL)
+    assert solver.jacobian_builds < 4 * 3  # kept across steps
+
+
+def test_land2015_beam_incompressible_q2q1_matches_consensus():
+    """The benchmark as specified (incompressible), Taylor-Hood Q2-Q1 on the coarsest mesh
+    10x1x1, 4 load steps: within 0.5 % of the consensus 4.17 mm (penalty Q2 on this mesh:
+    3.942 mm, -5.5 %)."""
+    mesh = dmesh.create_box(COMM, [[0.0, 0.0, 0.0], [10.0, 1.0, 1.0]], [10, 1, 1],
+                            dmesh.CellType.hexahedron)
+    material = CardiacMaterial(Guccione(C=2.0, b_f=8.0, b_t=2.0, b_fs=4.0), Incompressible(),
+                               active=None)
+    solver = MechanicsSolver(mesh, material, fibre=(1.0, 0.0, 0.0), bcs=[Fixed("left")],
+                             loads=[Pressure("bottom", 0.0)], degree=2)
+    for k in range(1, 5):  # the beam bends by 40 % of its length: ramp the load
+        solver.pressures[0].value = 0.004 * k / 4
+        solver.solve(step=k)
+    z = 1.0 + solver.displacement_at((10.0, 0.5, 1.0))[2]
+    assert z == pytest.approx(4.17, rel=0.005)
+    # 1 and 2 ranks solve the same discrete problem: the serial value to Newton tolerance
+    assert z == pytest.approx(4.1575275, rel=1e-6)
+
+
+def test_incompressible_bad_combinations_raise():
+    material = CardiacMaterial(compressibility=Incompressible())
+    with pytest.raises(ValueError, match=r"needs degree >= 2 \(Taylor-Hood"):
+        MechanicsSolver(unit_square(), material, fibre=(1, 0), sheet=(0, 1), degree=1)
+    with pytest.raises(ValueError, match="direct solve"):
+        MechanicsSolver(unit_square(), material, fibre=(1, 0), sheet=(0, 1), degree=2,
+                        petsc_options=ITERATIVE)

@@ -447,10 +447,11 @@ def test_s1_mass_matrix_rhs_equals_the_assembled_form(lumped):
     assert (fast - ref).norm() <= 1e-12 * ref.norm()
 
 
-def test_godunov_splitting_of_a_uniform_tissue_is_the_cell_model_alone(comm):
-    """splitting="godunov": on a uniform tissue diffusion does nothing, so v must follow the
-    cell model's own Godunov step (v <- v - dt I_ion) point for point; an AP started by a
-    depolarised initial state makes it non-trivial. IMEX instead keeps v out of the cell step."""
+@pytest.mark.parametrize("splitting", ["godunov", "strang"])
+def test_godunov_splitting_of_a_uniform_tissue_is_the_cell_model_alone(comm, splitting):
+    """splittings "godunov"/"strang": on a uniform tissue diffusion does nothing, so v must
+    follow the cell model's own Godunov step (v <- v - dt I_ion; two of dt/2 for Strang) point
+    for point; an AP started by a depolarised initial state makes it non-trivial."""
     msh = _unit_square(comm, 4)
     V = fem.functionspace(msh, ("Lagrange", 1))
     n = V.dofmap.index_map.size_local
@@ -459,13 +460,20 @@ def test_godunov_splitting_of_a_uniform_tissue_is_the_cell_model_alone(comm):
     ref = TT06(1, stim_in_Ki=False)
     ref.states[:, 0] = cell.states[:, 0]
     solver = MonodomainSolver(V, MonodomainParameters(), cell, (1.0, 0.0),
-                              options=SolverOptions(splitting="godunov"))
+                              options=SolverOptions(splitting=splitting))
     dt, vmax = 0.02, -np.inf
     for k in range(500):
         solver.step(k * dt, dt)
-        ref.step_godunov(dt)
+        if splitting == "strang":
+            ref.step_godunov(dt / 2)
+            ref.step_godunov(dt / 2)
+        else:
+            ref.step_godunov(dt)
         vmax = max(vmax, ref.states[0, 0])
         np.testing.assert_allclose(solver.v.x.array[:n], ref.states[0, 0], rtol=0, atol=1e-9)
     assert vmax > 20.0               # the AP happened
+    if splitting == "strang":
+        with pytest.raises(ValueError, match="use step"):
+            solver.ode_step(0.0, dt)
     with pytest.raises(ValueError, match="splitting"):
-        SolverOptions(splitting="strang")
+        SolverOptions(splitting="leapfrog")
