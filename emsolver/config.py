@@ -101,8 +101,10 @@ class ElectricsConfig:
     Cm: float = _f(1.0, "uF/cm^2", lo=0.0, lo_open=True)
     lumped_mass: bool = _f(False, "mass lumping (vertex quadrature)")
     ksp_rtol: float = _f(1e-8, "relative tolerance of CG", lo=0.0, lo_open=True, hi=1e-2)
-    preconditioner: str = _f("hypre", "for CG: hypre (BoomerAMG), gamg, or sor (no setup; as "
-                                      "good at small dt, see benchmarks/README.md)",
+    preconditioner: str = _f("sor", "for CG: sor (SSOR, no setup: the matrix chi Cm M/dt + K "
+                                    "is mass-dominated at the paper's dt, and CG needs about "
+                                    "as many iterations as with AMG), hypre (BoomerAMG: for "
+                                    "large dt or fine meshes) or gamg; benchmarks/RESULTS.md",
                              choices=("hypre", "gamg", "sor"))
 
 

@@ -39,7 +39,7 @@ def test_s1_without_mechanics_is_the_pure_electrics_solver():
     pure = MonodomainSolver(
         V, MonodomainParameters(chi=e.chi, cm=e.Cm, sigma_l=e.sigma_l, sigma_t=e.sigma_t),
         cell, (1.0, 0.0), [Stimulus(Box((0.0, 0.0), (0.025, 0.1)), 0.0, 1.0, 2e5)],
-        Feedback(), SolverOptions(rtol=e.ksp_rtol))
+        Feedback(), SolverOptions(preconditioner=e.preconditioner, rtol=e.ksp_rtol))
     for k in range(60):
         s.step()
         pure.step(k * cfg.case.dt, cfg.case.dt)
