@@ -515,7 +515,7 @@ class MechanicsSolver:
         if not self.reuse_jacobian:
             reason, its = self._snes_solve("every", max_it)
         else:
-            if self.jacobian_builds == 0 or self._rebuild:
+            if self._rebuild:              # True at first and after reset_history()
                 reason, its = self._snes_solve("first", max_it)
             else:
                 self._x.copy(self._x0)

@@ -259,16 +259,16 @@ class MonodomainSolver:
     # -- time stepping -------------------------------------------------------------------------
     def ode_step(self, t: float, dt: float) -> None:
         """(1a): cell states to n+1 with v^n; I_ion(v^n, states^{n+1}) into self.iion."""
-        t0 = time.perf_counter()
-        n = self._n_owned
         if self.options.splitting == "strang":
             raise ValueError("Strang splitting straddles the PDE solve: use step(), not "
                              "ode_step() + pde_step()")
         if self.options.splitting == "godunov":
             self._cell_godunov(dt)
-        else:
-            self.cell_model.step(self.v.x.array[:n], dt, self.iion.x.array[:n])
-            self.iion.x.scatter_forward()
+            return
+        t0 = time.perf_counter()
+        n = self._n_owned
+        self.cell_model.step(self.v.x.array[:n], dt, self.iion.x.array[:n])
+        self.iion.x.scatter_forward()
         self.timings["ode"] += time.perf_counter() - t0
 
     def pde_step(self, t: float, dt: float) -> None:
@@ -308,6 +308,7 @@ class MonodomainSolver:
 
     def _cell_godunov(self, dt: float) -> None:
         # v* = v - dt I_ion(v, states^{n+1}) by the cell model; I_ion is then spent
+        t0 = time.perf_counter()
         n = self._n_owned
         states = self.cell_model.states
         states[0] = self.v.x.array[:n]
@@ -315,17 +316,14 @@ class MonodomainSolver:
         self.v.x.array[:n] = states[0]
         self.v.x.scatter_forward()
         self.iion.x.array[:] = 0.0
+        self.timings["ode"] += time.perf_counter() - t0
 
     def step(self, t: float, dt: float) -> None:
         """One step of pure electrophysiology from t to t + dt."""
         if self.options.splitting == "strang":
-            t0 = time.perf_counter()
             self._cell_godunov(0.5 * dt)
-            self.timings["ode"] += time.perf_counter() - t0
             self.pde_step(t, dt)
-            t0 = time.perf_counter()
             self._cell_godunov(0.5 * dt)
-            self.timings["ode"] += time.perf_counter() - t0
             return
         self.ode_step(t, dt)
         self.pde_step(t, dt)
