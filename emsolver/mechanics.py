@@ -515,7 +515,8 @@ class MechanicsSolver:
         if not self.reuse_jacobian:
             reason, its = self._snes_solve("every", max_it)
         else:
-            if self._rebuild:              # True at first and after reset_history()
+            # no Jacobian yet (solves so far needed no iteration), or asked to rebuild
+            if self.jacobian_builds == 0 or self._rebuild:
                 reason, its = self._snes_solve("first", max_it)
             else:
                 self._x.copy(self._x0)
