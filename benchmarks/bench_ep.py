@@ -21,7 +21,9 @@ alike; each block's wall and CPU time is charged to the tool that ran it.
 Time stepping (both first order in dt), the same splitting by default (--splitting godunov;
 --splitting strang: Strang in both, beat's theta 0.5, the PDE still backward Euler):
 * emsolver (MonodomainSolver + TT06), splitting "godunov": the cell step (Rush-Larsen gates,
-  forward Euler concentrations and v: v* = v^n - dt I_ion) then the diffusion solve
+  forward Euler concentrations; v by generalized Rush-Larsen at the old states exactly as
+  beat's gotranx code, TT06(v_scheme="rush_larsen"), or with --v-scheme euler by emsolver's
+  default forward Euler v* = v^n - dt I_ion) then the diffusion solve
   chi Cm (v^{n+1} - v*)/dt - div(sigma grad v^{n+1}) = I_app(t^n).
   With --splitting imex, the seed paper's IMEX scheme instead: v^n frozen in the cell step and
   I_ion(v^n, states^{n+1}) explicit in  chi Cm (v^{n+1} - v^n)/dt - div(...) = -chi Cm I_ion + I_app.
@@ -94,9 +96,15 @@ class Tool:
 class Emsolver(Tool):
     name = "emsolver"
 
-    def __init__(self, V, dt, pc: str, splitting: str = "godunov"):
+    def __init__(self, V, dt, pc: str, splitting: str = "godunov",
+                 v_scheme: str = "rush_larsen"):
         super().__init__(V, dt)
-        cell = TT06(V.dofmap.index_map.size_local, cell_type="epi")
+        cell = TT06(V.dofmap.index_map.size_local, cell_type="epi", v_scheme=v_scheme)
+        # JIT (or load from numba's cache) the cell kernels now, so that setup, not the first
+        # timed block, pays for it
+        warm = TT06(1, cell_type="epi", v_scheme=v_scheme)
+        warm.step_godunov(dt)
+        warm.step(warm.states[0].copy(), dt, np.empty(1))
         self.solver = MonodomainSolver(V, PARAMS, cell, (1.0, 0.0, 0.0), [STIMULUS],
                                        options=SolverOptions(preconditioner="hypre", rtol=RTOL,
                                                              petsc_options=PC[pc],
@@ -187,7 +195,8 @@ class Beat(Tool):
 
 
 def run_case(dx_mm: float, dt: float, t_end: float, block_ms: float, with_beat: bool, pc: str,
-             out: pathlib.Path, comm=MPI.COMM_WORLD, splitting: str = "godunov") -> dict:
+             out: pathlib.Path, comm=MPI.COMM_WORLD, splitting: str = "godunov",
+             v_scheme: str = "rush_larsen") -> dict:
     n = [int(round(10 * length / dx_mm)) for length in LENGTHS_CM]
     msh = mesh.create_box(comm, [np.zeros(3), np.array(LENGTHS_CM)], n, mesh.CellType.hexahedron)
     V = fem.functionspace(msh, ("Lagrange", 1))
@@ -195,10 +204,11 @@ def run_case(dx_mm: float, dt: float, t_end: float, block_ms: float, with_beat: 
     StimulusProtocol([STIMULUS], V.tabulate_dof_coordinates(), 3).evaluate(0.0, iapp)
     print(f"\n== dx {dx_mm} mm ({n[0]}x{n[1]}x{n[2]} hexes, {V.dofmap.index_map.size_global} "
           f"dofs), dt {dt} ms, t_end {t_end} ms, {comm.size} rank(s), numba threads "
-          f"{_numba_threads()}, CG rtol {RTOL} + {pc}, emsolver splitting {splitting}", flush=True)
+          f"{_numba_threads()}, CG rtol {RTOL} + {pc}, emsolver splitting {splitting}, V step "
+          f"{v_scheme}", flush=True)
     tools, setup = [], {}
     w0 = time.perf_counter()
-    tools.append(Emsolver(V, dt, pc, splitting))
+    tools.append(Emsolver(V, dt, pc, splitting, v_scheme))
     setup["emsolver"] = time.perf_counter() - w0
     if with_beat:
         w0 = time.perf_counter()
@@ -314,6 +324,10 @@ def main(argv=None) -> None:
                     help="godunov: Lie splitting in both tools (beat theta 1); strang: Strang "
                          "splitting in both (beat theta 0.5); imex: the seed paper's scheme in "
                          "emsolver, Lie in beat")
+    ap.add_argument("--v-scheme", default="rush_larsen", choices=["euler", "rush_larsen"],
+                    help="emsolver's V step in the cell step (godunov/strang): rush_larsen "
+                         "(generalized Rush-Larsen, beat's scheme: like for like, the default "
+                         "here) or euler (emsolver's own default, TT06(v_scheme='euler'))")
     a = ap.parse_args(argv)
     import numba
     numba.set_num_threads(min(a.threads, numba.config.NUMBA_NUM_THREADS))
@@ -343,7 +357,7 @@ def main(argv=None) -> None:
     for dx, t_end in cases:
         for pc in a.pc:
             run_case(dx, a.dt, t_end, a.block, with_beat, pc, ROOT / "results",
-                     splitting=a.splitting)
+                     splitting=a.splitting, v_scheme=a.v_scheme)
 
 
 if __name__ == "__main__":

@@ -61,7 +61,8 @@ class SolverOptions:
       "imex"    the seed paper's IMEX Euler: states to n+1 with v^n frozen, I_ion(v^n, states^{n+1})
                 explicit in the PDE, v changed by the PDE solve only;
       "godunov" Lie splitting as in fenicsx-beat (theta = 1): the cell model's step moves v too,
-                v* = v^n - dt I_ion, then the PDE solve is pure diffusion from v*;
+                v* = v^n - dt I_ion (or the cell model's own V scheme, e.g.
+                TT06(v_scheme="rush_larsen")), then the PDE solve is pure diffusion from v*;
       "strang"  Strang splitting (fenicsx-beat's default theta = 0.5): a Godunov cell step of
                 dt/2, the diffusion solve over dt, another cell step of dt/2. Pure
                 electrophysiology only (`step`), as its cell steps straddle the PDE solve.

@@ -35,8 +35,9 @@ I_CAI = STATE_NAMES.index("Ca_i")
 # gotranx reference code generated from the CellML
 @pytest.fixture(scope="session")
 def cellml_code(reference_dir, request):
-    """{cell type: module} of gotranx NumPy code (hybrid Rush-Larsen: RL for the 12 gates,
-    forward Euler for V, concentrations and R', i.e. our scheme up to the ordering).
+    """{cell type: module} of gotranx NumPy code: `hybrid_rush_larsen` (RL for the 12 gates,
+    forward Euler for V, concentrations and R', i.e. our scheme up to the ordering) and
+    `forward_generalized_rush_larsen` (fenicsx-beat's scheme, our v_scheme="rush_larsen" for V).
 
     Generated from the CellML by gotranx (myokit import + sympy, ~5 s per file) into pytest's
     cache folder, keyed by the CellML content and the gotranx version, so that a rerun reuses
@@ -49,15 +50,17 @@ def cellml_code(reference_dir, request):
 
     out = pathlib.Path(request.config.cache.mkdir("tt06_gotranx"))
     mods = {}
+    schemes = [Scheme.hybrid_rush_larsen, Scheme.forward_generalized_rush_larsen]
     for ct in ("epi", "endo", "M"):
         cellml = reference_dir / "tt06" / f"ten_tusscher_model_2006_{ct}.cellml"
-        key = hashlib.sha256(cellml.read_bytes() + gotranx.__version__.encode()).hexdigest()[:12]
+        key = hashlib.sha256(cellml.read_bytes() + gotranx.__version__.encode()
+                             + str(schemes).encode()).hexdigest()[:12]
         py = out / f"tt06_{ct}_{key}.py"
         if not py.exists():
             ode_file = out / f"{ct}.ode"
             cellml_to_gotran(cellml).save(ode_file)
-            code = get_code(gotranx.load_ode(ode_file), scheme=[Scheme.hybrid_rush_larsen],
-                            stiff_states=GATES, format=Format.none)
+            code = get_code(gotranx.load_ode(ode_file), scheme=schemes, stiff_states=GATES,
+                            format=Format.none)
             tmp = py.with_suffix(".tmp")
             tmp.write_text(code)
             tmp.replace(py)   # atomic: a concurrent run never sees half a file
@@ -137,6 +140,36 @@ def test_ionic_current_equals_cellml_rhs(cellml_code, Ko):
         out = np.empty(y_ours.shape[1])
         test.ionic_current(y_ours[0].copy(), out)
         np.testing.assert_array_less(np.abs(out - ref), 1e-9 * (1 + np.abs(ref)))
+
+
+@pytest.mark.parametrize("dt", [0.01, 0.1])
+def test_rush_larsen_v_step_equals_cellml_grl(cellml_code, dt):
+    """v_scheme="rush_larsen": V after one step_godunov equals V after gotranx's forward
+    generalized Rush-Larsen step of the CellML (fenicsx-beat's cell step) at 300 states along
+    a beat of each cell type, V perturbed by up to 5 mV, no stimulus. With the exact formulas
+    (lut=False) the one difference is dI_ion/dV: a central difference over 1e-4 mV here
+    (truncation h^2/6 times the third derivative), gotranx's symbolic derivative there. It
+    enters the step as O(dt^2) times its error, so V agrees to round-off: 1e-9 of the step's
+    change of V (measured ~4e-12). (The lookup tables with this V step: next tests.)"""
+    rng = np.random.default_rng(3)
+    for ct in ("epi", "endo", "M"):
+        mod = cellml_code[ct]
+        rec = TT06(1, cell_type=ct).pace(DT, 60_000, stim_start=STIM_START, record_every=200)
+        y_ours = rec[:, :, 0].T.copy()
+        y_ours[0] += rng.uniform(-5, 5, y_ours.shape[1])
+        p = mod.init_parameter_values(stim_amplitude=0.0)
+        ref = mod.forward_generalized_rush_larsen(_to_cellml_order(mod, y_ours), 0.0, dt, p)
+        v_ref = ref[mod.state_index("V")]
+        change = np.abs(v_ref - y_ours[0])
+        cell = TT06(y_ours.shape[1], cell_type=ct, lut=False, v_scheme="rush_larsen")
+        cell.states[:] = y_ours
+        cell.step_godunov(dt)
+        np.testing.assert_array_less(np.abs(cell.states[0] - v_ref), 1e-9 * change + 1e-12)
+        # the default forward Euler V step is another scheme: far outside that tolerance
+        euler = TT06(y_ours.shape[1], cell_type=ct, lut=False)
+        euler.states[:] = y_ours
+        euler.step_godunov(dt)
+        assert np.abs(euler.states[0] - v_ref).max() > 1e-6 * change.max()
 
 
 def test_one_beat_matches_cellml(cellml_code):
@@ -264,16 +297,18 @@ def test_hyperkalemia_resting_potential():
     np.testing.assert_allclose(cell.states[0], [-86.4, -70.3, -61.3, -51.4], atol=0.5)
 
 
-def test_apd90_converges_in_dt():
-    """First-beat epi APD90 at dt 0.05, 0.02, 0.01, 0.005 ms (4 separate runs). The IMEX /
-    Rush-Larsen step is first order, so successive differences shrink like dt: the observed
+@pytest.mark.parametrize("v_scheme", ["euler", "rush_larsen"])
+def test_apd90_converges_in_dt(v_scheme):
+    """First-beat epi APD90 at dt 0.05, 0.02, 0.01, 0.005 ms (4 separate runs), V by forward
+    Euler or by generalized Rush-Larsen. Either step is first order, so successive differences
+    shrink like dt: the observed
     order p from the triple (0.02, 0.01, 0.005) must lie in [0.6, 1.6] and the dt 0.01 value
     is within 1 ms of the dt 0.005 one. (The stimulus window, inclusive at both ends like the
     CellML, also lasts 1 ms + dt: another O(dt) term.)"""
     apd = {}
     for dt in (0.05, 0.02, 0.01, 0.005):
         n = int(round(600 / dt))
-        cell = TT06(1)
+        cell = TT06(1, v_scheme=v_scheme)
         rec = cell.pace(dt, n, stim_start=STIM_START, record_every=1)
         apd[dt] = ap_biomarkers(np.arange(n) * dt, rec[:, 0, 0], STIM_START)["APD90"]
 
@@ -378,16 +413,17 @@ def test_ical_singularity_is_smooth():
     assert abs(i3[1] - 0.5 * (i3[0] + i3[2])) < 1e-8
 
 
-def test_lookup_tables_match_exact_formulas():
+@pytest.mark.parametrize("v_scheme", ["euler", "rush_larsen"])
+def test_lookup_tables_match_exact_formulas(v_scheme):
     """lut=True (default) vs lut=False over one beat at dt 0.01 ms, for epi/endo/M, Ko 20,
-    f_ATP 0.005 and stretch 1.05 with I_sac: the tables interpolate every 0.01 mV, error
+    f_ATP 0.005 and stretch 1.05 with I_sac, either V step: the tables interpolate every 0.01 mV, error
     <= dV^2/8 max|f''| ~ 1e-7 relative per step; measured over a beat: |dV| <= 1.0e-5 mV,
     gates <= 3e-7. Tolerances 1e-4 mV and 1e-5 (10x margin; a wrong column or an off-by-one
     row would give errors of order 1e-2 and more)."""
     kw = dict(cell_type=np.array([0, 1, 2, 0, 0, 0], dtype=np.int8),
               Ko=np.array([5.4, 5.4, 5.4, 20.0, 5.4, 5.4]),
               f_atp=np.array([0, 0, 0, 0, 0.005, 0]), stretch=np.array([1, 1, 1, 1, 1, 1.05]),
-              sac=True)
+              sac=True, v_scheme=v_scheme)
     recs = [TT06(6, lut=lut, **kw).pace(DT, STEPS_PER_BEAT, stim_start=STIM_START,
                                          record_every=10) for lut in (True, False)]
     err = np.abs(recs[0] - recs[1]).max(axis=(0, 2))
@@ -482,6 +518,7 @@ def test_cache_follows_rewritten_fields_and_rewound_states():
     (dict(f_atp=1.5), "f_atp"),
     (dict(f_atp=-0.1), "f_atp"),
     (dict(stretch=0.0), "stretch"),
+    (dict(v_scheme="rk4"), "v_scheme"),
 ])
 def test_bad_input(kwargs, match):
     with pytest.raises(ValueError, match=match):

@@ -23,7 +23,7 @@ class CellModel(Protocol):
         with v held at v^n; if iion_out is given, write I_ion(v^n, states^{n+1}) [uA/uF] into it."""
 
     def step_godunov(self, dt: float, i_stim: np.ndarray | float = 0.0) -> None:
-        """Godunov split: advance all states including V by one cell step (forward Euler for V)."""
+        """Godunov split: advance all states including V by one cell step (the model's V scheme)."""
 
     def ionic_current(self, v: np.ndarray, out: np.ndarray) -> None:
         """I_ion(v, states) [uA/uF] at every point, states unchanged."""

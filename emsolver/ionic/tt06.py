@@ -18,6 +18,9 @@ Time stepping (the paper's IMEX Euler, eq. after "via Implicit-explicit Euler me
     w^{n+1} = Rush-Larsen(v^n, w^n)                 (gates: exact for frozen v^n)
     c^{n+1} = c^n + dt f(v^n, w^{n+1}, c^n)         (concentrations and R', forward Euler)
     I_ion^{n+1} = I_ion(v^n, w^{n+1}, c^{n+1})      (handed to the monodomain solve)
+In the Godunov/Strang splittings the cell step moves V too (step_godunov): by forward Euler
+with the new gates (default), or with v_scheme="rush_larsen" by the generalized Rush-Larsen
+step of gotranx/fenicsx-beat (_grl_v), for a like-for-like comparison with beat or larger dt.
 The kernels are numba-compiled loops over points (prange); states are a (19, n) float64 array.
 By default (lut=True) the V-only quantities (gate y_inf and exp(-dt/tau), exchanger/pump
 exponentials, the I_CaL GHK factors) and xK1_inf(V - E_K) come from lookup tables with linear
@@ -44,6 +47,7 @@ STATE_NAMES: tuple[str, ...] = (
 )
 NUM_STATES = len(STATE_NAMES)
 CELL_TYPES: tuple[str, ...] = ("epi", "endo", "M")  # index = the int8 code in `cell_type`
+V_SCHEMES: tuple[str, ...] = ("euler", "rush_larsen")  # TT06(v_scheme=...)
 
 # CellML initial states (tt06_params.json), one row per cell type, in STATE_NAMES order.
 INITIAL_STATES = np.array([
@@ -457,6 +461,19 @@ def _lerp(T, k, w, c):
 
 
 @numba.njit(inline="always", fastmath=False)
+def _v_factors(V, p, lut):
+    """The v_factors of _v_quantities alone (no gates)."""
+    T, vmin, inv_dv = lut[0], lut[1], lut[2]
+    u = (V - vmin) * inv_dv
+    if T.shape[0] > 1 and u >= 0.0 and u < T.shape[0] - 1:
+        k = int(u)
+        w = u - k
+        return (_lerp(T, k, w, 24), _lerp(T, k, w, 25), _lerp(T, k, w, 26), _lerp(T, k, w, 27),
+                _lerp(T, k, w, 28), _lerp(T, k, w, 29), _lerp(T, k, w, 30), _lerp(T, k, w, 31))
+    return _v_factors_exact(V, p)
+
+
+@numba.njit(inline="always", fastmath=False)
 def _v_quantities(V, dt, ct, p, lut):
     T, vmin, inv_dv = lut[0], lut[1], lut[2]
     """(gates, v_factors) at V: from the table T when it covers V, else exact."""
@@ -471,9 +488,7 @@ def _v_quantities(V, dt, ct, p, lut):
              _lerp(T, k, w, 12), _lerp(T, k, w, 13), _lerp(T, k, w, 14), _lerp(T, k, w, 15),
              _lerp(T, k, w, 16), _lerp(T, k, w, 17), _lerp(T, k, w, sc),
              _lerp(T, k, w, sc + 1), _lerp(T, k, w, 20), _lerp(T, k, w, 21))
-        vf = (_lerp(T, k, w, 24), _lerp(T, k, w, 25), _lerp(T, k, w, 26), _lerp(T, k, w, 27),
-              _lerp(T, k, w, 28), _lerp(T, k, w, 29), _lerp(T, k, w, 30), _lerp(T, k, w, 31))
-        return g, vf
+        return g, _v_factors(V, p, lut)
     return _gates_exact(V, dt, ct), _v_factors_exact(V, p)
 
 
@@ -558,18 +573,57 @@ def _step_kernel(s, v, dt, p, Ko, fatp, lam, ct, sac, stim_ki, want_iion, iion, 
                                 lut)[0]
 
 
+# V step of v_scheme "rush_larsen": the generalized Rush-Larsen scheme (Sundnes, Artebrant,
+# Skavhaug & Tveito, J Comput Phys 2009), V' = F(V) linearised at V^n,
+#   V^{n+1} = V^n + F/a (exp(a dt) - 1),  a = dF/dV,  F = -(I_ion + I_stim),
+# with F and a at the states of t^n, exactly as gotranx's forward_generalized_rush_larsen
+# (fenicsx-beat's cell step). a comes from a one-sided difference of I_ion over _DV_JAC mV
+# (relative error ~1e-6, i.e. O(dt^2 1e-6) in V), not from symbolic derivatives of 14 currents.
+_DV_JAC = 1e-4
+
+
+@numba.njit(inline="always", fastmath=False)
+def _grl_v(V, dt, F, a):
+    if abs(a) > 1e-8:          # gotranx's switch to forward Euler for a ~ 0
+        return V + F * math.expm1(a * dt) / a
+    return V + F * dt
+
+
+@numba.njit(inline="always", fastmath=False)
+def _godunov_point(s, i, dt, p, Ko, fatp, lam, ct, sac, stim_ki, istim, v_grl, kof, E, lut):
+    """One cell step at point i with V moving: the IMEX step of the other states, then V by
+    forward Euler with the new states, V^{n+1} = V^n - dt (I_ion^{n+1} + I_stim), or (v_grl)
+    by _grl_v. Returns _reversal after the step."""
+    V = s[_V, i]
+    g, vf = _v_quantities(V, dt, ct, p, lut)
+    ion0 = 0.0
+    didv = 0.0
+    if v_grl:
+        ion0 = _currents(s, i, V, p, Ko, fatp, lam, ct, sac, vf, kof, E, lut)[0]
+        vp = V + _DV_JAC
+        vm = V - _DV_JAC
+        didv = (_currents(s, i, vp, p, Ko, fatp, lam, ct, sac, _v_factors(vp, p, lut), kof, E,
+                          lut)[0]
+                - _currents(s, i, vm, p, Ko, fatp, lam, ct, sac, _v_factors(vm, p, lut), kof, E,
+                            lut)[0]) / (2.0 * _DV_JAC)
+    E = _advance_point(s, i, V, dt, p, Ko, fatp, lam, ct, sac, stim_ki, istim, g, vf, kof, E,
+                       lut)
+    if v_grl:
+        s[_V, i] = _grl_v(V, dt, -(ion0 + istim), -didv)
+    else:
+        ion = _currents(s, i, V, p, Ko, fatp, lam, ct, sac, vf, kof, E, lut)[0]
+        s[_V, i] = V - dt * (ion + istim)
+    return E
+
+
 @numba.njit(parallel=True, fastmath=_KERNEL_FASTMATH, cache=True)
-def _godunov_kernel(s, dt, p, Ko, fatp, lam, ct, sac, stim_ki, istim, cache, lut):
-    """IMEX step followed by forward Euler for V: V^{n+1} = V^n - dt (I_ion^{n+1} + I_stim)."""
+def _godunov_kernel(s, dt, p, Ko, fatp, lam, ct, sac, stim_ki, istim, v_grl, cache, lut):
+    """One _godunov_point step at every point."""
     for i in numba.prange(s.shape[1]):
-        V = s[_V, i]
-        g, vf = _v_quantities(V, dt, ct[i], p, lut)
         kof, E = _cached_factors(cache, i, Ko[i], p, _concentrations(s, i))
-        E = _advance_point(s, i, V, dt, p, Ko[i], fatp[i], lam[i], ct[i], sac, stim_ki, istim[i],
-                           g, vf, kof, E, lut)
+        E = _godunov_point(s, i, dt, p, Ko[i], fatp[i], lam[i], ct[i], sac, stim_ki, istim[i],
+                           v_grl, kof, E, lut)
         _store_reversal(cache, i, _concentrations(s, i), E)
-        ion = _currents(s, i, V, p, Ko[i], fatp[i], lam[i], ct[i], sac, vf, kof, E, lut)[0]
-        s[_V, i] = V - dt * (ion + istim[i])
 
 
 @numba.njit(parallel=True, fastmath=_KERNEL_FASTMATH, cache=True)
@@ -577,7 +631,7 @@ def _iion_kernel(s, v, p, Ko, fatp, lam, ct, sac, out, lut):
     for i in numba.prange(s.shape[1]):
         # the table's V-factor columns do not depend on dt: use them when a table exists,
         # so that this equals the I_ion written by step()
-        vf = _v_quantities(v[i], 1.0, ct[i], p, lut)[1]
+        vf = _v_factors(v[i], p, lut)
         out[i] = _currents(s, i, v[i], p, Ko[i], fatp[i], lam[i], ct[i], sac, vf,
                            _ko_factors(Ko[i], p), _reversal(p, Ko[i], _concentrations(s, i)),
                            lut)[0]
@@ -592,7 +646,7 @@ def _stimulus(t, bcl, start, duration, amplitude):
 
 @numba.njit(parallel=True, fastmath=_KERNEL_FASTMATH, cache=True)
 def _pace_kernel(s, dt, nsteps, t_start, bcl, start, duration, amplitude, p, Ko, fatp, lam,
-                 ct, sac, stim_ki, rec, rec_every, lut):
+                 ct, sac, stim_ki, v_grl, rec, rec_every, lut):
     """nsteps Godunov steps of isolated cells under a periodic stimulus, time loop inside the
     point loop (no coupling between points). Every rec_every steps, starting with the state
     before the first step, the states are copied into rec[k]."""
@@ -606,12 +660,8 @@ def _pace_kernel(s, dt, nsteps, t_start, bcl, start, duration, amplitude, p, Ko,
                 for q in range(s.shape[0]):
                     rec[n // rec_every, q, i] = s[q, i]
             istim = _stimulus(t_start + n * dt, bcl, start, duration, amplitude)
-            V = s[_V, i]
-            g, vf = _v_quantities(V, dt, ct[i], p, lut)
-            E = _advance_point(s, i, V, dt, p, Ko[i], fatp[i], lam[i], ct[i], sac, stim_ki,
-                               istim, g, vf, kof, E, lut)
-            ion = _currents(s, i, V, p, Ko[i], fatp[i], lam[i], ct[i], sac, vf, kof, E, lut)[0]
-            s[_V, i] = V - dt * (ion + istim)
+            E = _godunov_point(s, i, dt, p, Ko[i], fatp[i], lam[i], ct[i], sac, stim_ki, istim,
+                               v_grl, kof, E, lut)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -652,13 +702,16 @@ class TT06:
     stretch lambda), `cell_type` (int8: 0 epi, 1 endo, 2 M). `sac` switches I_sac on
     (the paper's S3/S4) or off (S1/S2). `stim_in_Ki`: the stimulus current is carried by K+
     (as in the CellML) in `step_godunov`. `lut`: lookup tables for the V-only functions
-    (module docstring); False evaluates the CellML formulas exactly."""
+    (module docstring); False evaluates the CellML formulas exactly. `v_scheme`: how
+    `step_godunov` and `pace` move V: "euler" (forward Euler with the new gates, the default)
+    or "rush_larsen" (generalized Rush-Larsen at the old states, fenicsx-beat's scheme:
+    _grl_v)."""
 
     state_names = STATE_NAMES
 
     def __init__(self, num_points: int, params: TT06Parameters | None = None,
                  cell_type="epi", Ko=5.4, f_atp=0.0, stretch=1.0, sac: bool = False,
-                 stim_in_Ki: bool = True, lut: bool = True):
+                 stim_in_Ki: bool = True, lut: bool = True, v_scheme: str = "euler"):
         if int(num_points) != num_points or num_points < 0:
             raise ValueError(f"num_points must be a non-negative integer, got {num_points}")
         n = int(num_points)
@@ -671,6 +724,9 @@ class TT06:
         self.stretch = _field(stretch, n, "stretch (lambda)", lo=0.0, lo_open=True)
         self.sac = bool(sac)
         self.stim_in_Ki = bool(stim_in_Ki)
+        if v_scheme not in V_SCHEMES:
+            raise ValueError(f"v_scheme must be one of {V_SCHEMES}, got {v_scheme!r}")
+        self.v_scheme = v_scheme
         self._p = pack_parameters(self.params)
         self.states = np.ascontiguousarray(INITIAL_STATES[self.cell_type].T)  # (19, n)
         self._zeros = np.zeros(n)
@@ -737,7 +793,8 @@ class TT06:
                                                      (self.num_points,)))
         Ko, fatp, lam, ct = self._fields()
         _godunov_kernel(self.states, dt, self._p, Ko, fatp, lam, ct, self.sac,
-                        self.stim_in_Ki, istim, self._cache, self._table(dt))
+                        self.stim_in_Ki, istim, self.v_scheme == "rush_larsen", self._cache,
+                        self._table(dt))
 
     def ionic_current(self, v: np.ndarray, out: np.ndarray) -> None:
         v = np.ascontiguousarray(v, dtype=np.float64)
@@ -763,7 +820,8 @@ class TT06:
         Ko, fatp, lam, ct = self._fields()
         _pace_kernel(self.states, dt, nsteps, float(t_start), float(bcl), float(stim_start),
                      float(stim_duration), float(stim_amplitude), self._p, Ko, fatp, lam, ct,
-                     self.sac, self.stim_in_Ki, rec, every, self._table(dt))
+                     self.sac, self.stim_in_Ki, self.v_scheme == "rush_larsen", rec, every,
+                     self._table(dt))
         return rec if every > 0 else None
 
     def state(self, name: str) -> np.ndarray:
