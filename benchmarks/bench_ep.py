@@ -74,7 +74,7 @@ class Tool:
 
     def __init__(self, V, dt):
         self.V, self.dt, self.k = V, dt, 0
-        self.wall = self.cpu = 0.0
+        self.wall = self.cpu = self.output = 0.0
         self.done = False
 
     @property
@@ -87,7 +87,9 @@ class Tool:
             t = self.t
             self._step(t)
             self.k += 1
-            self.activation.update(t, self.t)
+            t1 = time.perf_counter()
+            self.activation.update(t, self.t)     # the output: the activation map
+            self.output += time.perf_counter() - t1
         self.wall += time.perf_counter() - w0
         self.cpu += time.process_time() - c0
         self.done = not np.isinf(self.activation.times.x.array).any()
@@ -117,8 +119,9 @@ class Emsolver(Tool):
 
     def phases(self) -> dict[str, float]:
         tm = self.solver.timings
-        return {"ODE (TT06 step + I_ion)": tm["ode"], "RHS assembly (+ I_app)": tm["rhs"],
-                "matrix assembly + AMG flag": tm["matrix"], "KSP solve": tm["solve"],
+        return {"ODE (TT06 step)": tm["ode"], "v<->V copies": tm["transfer"],
+                "RHS assembly (+ I_app)": tm["rhs"], "matrix assembly + AMG flag": tm["matrix"],
+                "KSP solve": tm["solve"], "output (activation map)": self.output,
                 "_iterations/step": tm["ksp_iterations"] / max(tm["steps"], 1)}
 
 
@@ -190,7 +193,7 @@ class Beat(Tool):
                                       "ode_from_dolfin", "pde_assign_previous_before",
                                       "pde_assign_previous_after"),
                 "RHS assembly": g("pde_update_rhs"), "matrix assembly": g("pde_update_matrices"),
-                "KSP solve": g("pde_linear_solve"),
+                "KSP solve": g("pde_linear_solve"), "output (activation map)": self.output,
                 "_iterations/step": self.monitor.ksp_total_iterations / max(self.k, 1)}
 
 

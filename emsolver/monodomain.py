@@ -190,7 +190,8 @@ class MonodomainSolver:
         self._ksp = self._create_ksp(mesh.comm)
         self._matrix_stale = True
         self._reassemblies_since_pc = 0
-        self.timings = {"ode": 0.0, "rhs": 0.0, "matrix": 0.0, "solve": 0.0,
+        # seconds per phase ("transfer": v <-> the cell model's V row, Godunov/Strang only)
+        self.timings = {"ode": 0.0, "transfer": 0.0, "rhs": 0.0, "matrix": 0.0, "solve": 0.0,
                         "steps": 0, "ksp_iterations": 0, "matrix_assemblies": 0, "pc_setups": 0}
 
     @staticmethod
@@ -313,11 +314,14 @@ class MonodomainSolver:
         n = self._n_owned
         states = self.cell_model.states
         states[0] = self.v.x.array[:n]
+        t1 = time.perf_counter()
         self.cell_model.step_godunov(dt)
+        t2 = time.perf_counter()
         self.v.x.array[:n] = states[0]
         self.v.x.scatter_forward()
         self.iion.x.array[:] = 0.0
-        self.timings["ode"] += time.perf_counter() - t0
+        self.timings["ode"] += t2 - t1
+        self.timings["transfer"] += time.perf_counter() - t2 + t1 - t0
 
     def step(self, t: float, dt: float) -> None:
         """One step of pure electrophysiology from t to t + dt."""
