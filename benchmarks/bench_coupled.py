@@ -32,13 +32,18 @@ def worker(overrides: list[str], steps: int) -> dict:
     setup = time.perf_counter() - t0
     s.step()  # JIT and first assemblies out of the timing
     s.telemetry.seconds.clear()
+    keys = ("matrix", "rhs", "solve", "ksp_iterations", "pc_setups")
+    before = {k: s.electrics.timings[k] for k in keys}
     t0 = time.perf_counter()
     for _ in range(steps):
         s.step()
     wall = MPI.COMM_WORLD.allreduce(time.perf_counter() - t0, op=MPI.MAX)
+    pde = {k: MPI.COMM_WORLD.allreduce(s.electrics.timings[k] - before[k], op=MPI.MAX)
+           for k in keys}
     return {"setup_s": setup, "wall_s": wall, "steps": steps, "dt": cfg.case.dt,
             "dofs": s.Ve.dofmap.index_map.size_global,
-            "phases": s.telemetry.summary()["seconds"], "ranks": MPI.COMM_WORLD.size}
+            "phases": s.telemetry.summary()["seconds"], "pde": pde,
+            "ranks": MPI.COMM_WORLD.size}
 
 
 def launch(nranks: int, overrides: list[str], steps: int) -> dict:
@@ -56,6 +61,11 @@ def show(label: str, r: dict) -> None:
     print(f"{label:<34s} {r['dofs']:>8d} DOFs  {r['ranks']} rank(s)  "
           f"{r['wall_s'] / r['steps'] * 1e3:8.2f} ms/step  {per_ms:7.2f} s per simulated ms  "
           f"[ms/step: {ph}]", flush=True)
+    if "pde" in r:
+        p, n = r["pde"], r["steps"]
+        print(f"{'':34s} pde: matrix {p['matrix'] / n * 1e3:.2f}, rhs {p['rhs'] / n * 1e3:.2f}, "
+              f"KSP {p['solve'] / n * 1e3:.2f} ms/step, {p['ksp_iterations'] / n:.1f} CG its/step, "
+              f"{p['pc_setups']} PC setups", flush=True)
 
 
 def main() -> None:

@@ -106,6 +106,10 @@ class ElectricsConfig:
                                     "as many iterations as with AMG), hypre (BoomerAMG: for "
                                     "large dt or fine meshes) or gamg; benchmarks/RESULTS.md",
                              choices=("hypre", "gamg", "sor"))
+    pc_rebuild_every: int = _f(1, "hypre/gamg: matrix reassemblies (deformation updates) between "
+                                  "multigrid rebuilds; the kept hierarchy is still an SPD "
+                                  "preconditioner, so only the CG iteration count can change",
+                               lo=1)
 
 
 @dataclass(frozen=True)

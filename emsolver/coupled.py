@@ -142,7 +142,8 @@ class CoupledSolver:
             self.cell, fibre, stimuli,
             # The stretch for I_sac is set here (lumped projection), not by the solver.
             feedback=Feedback(pullback=conductivity_fb, sac=False, convection=convection_fb),
-            options=SolverOptions(preconditioner=e.preconditioner, rtol=e.ksp_rtol))
+            options=SolverOptions(preconditioner=e.preconditioner, rtol=e.ksp_rtol,
+                                  pc_rebuild_every=e.pc_rebuild_every))
 
         # Mechanics (one-way in S1, as the paper).
         self.mechanics = None

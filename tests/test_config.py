@@ -42,6 +42,7 @@ BAD = [
     (["cell.f_atp=1.5"], "cell.f_atp"),
     (["electrics.sigma_l=0"], "electrics.sigma_l"),
     (["electrics.sigma_t=5.0"], "electrics.sigma_t"),
+    (["electrics.pc_rebuild_every=0"], "electrics.pc_rebuild_every"),
     (["tissue.size=[1.0, -1.0]"], "tissue.size"),
     (["tissue.mech_cells=[10]"], "tissue.mech_cells"),
     (["tissue.refinement=0"], "tissue.refinement"),

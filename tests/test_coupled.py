@@ -101,6 +101,22 @@ def test_each_scenario_switch_changes_only_its_term():
     assert (_rhs(s4) - _rhs(s3)).norm() == pytest.approx(0.0, abs=1e-12 * b3.norm())
 
 
+def test_pc_rebuild_every_reaches_the_electrics_and_keeps_the_answer():
+    """electrics.pc_rebuild_every (hypre): S4 reassembles the matrix every step, the AMG is
+    rebuilt every 4th time only, and v is the every-step rebuild's to the CG tolerance."""
+    runs = {}
+    for k in (1, 4):
+        s = tiny("case.scenario=S4", 'electrics.preconditioner="hypre"',
+                 f"electrics.pc_rebuild_every={k}")
+        assert s.electrics.options.pc_rebuild_every == k
+        for _ in range(8):
+            s.step()
+        runs[k] = (s.electrics.v.x.array.copy(), dict(s.electrics.timings))
+    assert runs[1][1]["pc_setups"] == runs[1][1]["matrix_assemblies"] >= 8
+    assert runs[4][1]["pc_setups"] == -(-runs[4][1]["matrix_assemblies"] // 4)
+    np.testing.assert_allclose(runs[4][0], runs[1][0], rtol=0, atol=1e-8)
+
+
 def _run_tiny(comm, nsteps):
     s = tiny("case.scenario=S4", comm=comm)
     n = s.n_owned
