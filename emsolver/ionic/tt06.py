@@ -577,8 +577,10 @@ def _step_kernel(s, v, dt, p, Ko, fatp, lam, ct, sac, stim_ki, want_iion, iion, 
 # Skavhaug & Tveito, J Comput Phys 2009), V' = F(V) linearised at V^n,
 #   V^{n+1} = V^n + F/a (exp(a dt) - 1),  a = dF/dV,  F = -(I_ion + I_stim),
 # with F and a at the states of t^n, exactly as gotranx's forward_generalized_rush_larsen
-# (fenicsx-beat's cell step). a comes from a one-sided difference of I_ion over _DV_JAC mV
-# (relative error ~1e-6, i.e. O(dt^2 1e-6) in V), not from symbolic derivatives of 14 currents.
+# (fenicsx-beat's cell step). a comes from a central difference of I_ion over +-_DV_JAC mV
+# (error ~1e-9 relative; it enters V as dt^2 times that), not from symbolic derivatives of 14
+# currents; with the lookup tables it is the slope of the interpolant. Cost: two more current
+# evaluations, ~40 ns per cell-step.
 _DV_JAC = 1e-4
 
 
