@@ -591,11 +591,9 @@ class MechanicsSolver:
 
     def first_piola(self):
         """UFL expression of P = F S at the current u (and p) and loads."""
-        Ta = self._Ta_expr
-        if self._mixed:
-            return self.material.first_piola(self.deformation_gradient(), self.a0, self.t0, Ta,
-                                             self.p)
-        return self.material.first_piola(self.deformation_gradient(), self.a0, self.t0, Ta)
+        # self.p is None unless mixed, and first_piola takes p=None for the penalty laws
+        return self.material.first_piola(self.deformation_gradient(), self.a0, self.t0,
+                                         self._Ta_expr, self.p)
 
     def displacement_at(self, point):
         """u at a physical point, the same array on every rank."""

@@ -24,8 +24,7 @@ from forms import kinematics
 
 def _momentum(u, v, material, a0, t0, Ta, pressures, dx, p=None):
     F = kinematics.deformation_gradient(u)
-    P = material.first_piola(F, a0, t0, Ta, p) if p is not None else \
-        material.first_piola(F, a0, t0, Ta)
+    P = material.first_piola(F, a0, t0, Ta, p)   # p None: a law without pressure field
     R = ufl.inner(P, ufl.grad(v)) * dx
     if pressures:
         J = kinematics.jacobian(F)

@@ -447,17 +447,19 @@ def test_s1_mass_matrix_rhs_equals_the_assembled_form(lumped):
     assert (fast - ref).norm() <= 1e-12 * ref.norm()
 
 
-@pytest.mark.parametrize("splitting", ["godunov", "strang"])
-def test_godunov_splitting_of_a_uniform_tissue_is_the_cell_model_alone(comm, splitting):
+@pytest.mark.parametrize("splitting,v_scheme", [("godunov", "euler"), ("strang", "euler"),
+                                                ("godunov", "rush_larsen")])
+def test_godunov_splitting_of_a_uniform_tissue_is_the_cell_model_alone(comm, splitting,
+                                                                       v_scheme):
     """splittings "godunov"/"strang": on a uniform tissue diffusion does nothing, so v must
-    follow the cell model's own Godunov step (v <- v - dt I_ion; two of dt/2 for Strang) point
-    for point; an AP started by a depolarised initial state makes it non-trivial."""
+    follow the cell model's own Godunov step (v <- v - dt I_ion, or its generalized Rush-Larsen
+    V step; two of dt/2 for Strang) point for point; an AP started by a depolarised initial state makes it non-trivial."""
     msh = _unit_square(comm, 4)
     V = fem.functionspace(msh, ("Lagrange", 1))
     n = V.dofmap.index_map.size_local
-    cell = TT06(n, stim_in_Ki=False)
+    cell = TT06(n, stim_in_Ki=False, v_scheme=v_scheme)
     cell.states[0] = -30.0           # above threshold: the cells fire on their own
-    ref = TT06(1, stim_in_Ki=False)
+    ref = TT06(1, stim_in_Ki=False, v_scheme=v_scheme)
     ref.states[:, 0] = cell.states[:, 0]
     solver = MonodomainSolver(V, MonodomainParameters(), cell, (1.0, 0.0),
                               options=SolverOptions(splitting=splitting))

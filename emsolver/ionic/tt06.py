@@ -475,8 +475,8 @@ def _v_factors(V, p, lut):
 
 @numba.njit(inline="always", fastmath=False)
 def _v_quantities(V, dt, ct, p, lut):
-    T, vmin, inv_dv = lut[0], lut[1], lut[2]
     """(gates, v_factors) at V: from the table T when it covers V, else exact."""
+    T, vmin, inv_dv = lut[0], lut[1], lut[2]
     u = (V - vmin) * inv_dv
     if T.shape[0] > 1 and u >= 0.0 and u < T.shape[0] - 1:
         k = int(u)
