@@ -228,21 +228,36 @@ def test_isovolumic_contraction_holds_the_volume_to_the_solver_tolerance():
 
 def test_modified_newton_gives_the_full_newton_answer_with_fewer_jacobians():
     """reuse_jacobian (kept K and LU factors) in the bordered Newton: the same pressures as
-    full Newton to the tolerances over a tension ramp, with fewer Jacobian builds."""
+    full Newton to the tolerances over a tension ramp, with fewer Jacobian builds; a stricter
+    stale_rate (rebuild unless the kept K contracts the residual 20x an iteration) builds
+    more often, with the same answer."""
     results = {}
-    for reuse in (False, True):
+    for name, reuse, rate in (("full", False, 0.5), ("kept", True, 0.5),
+                              ("strict", True, 0.05)):
         solver, Ta, cavity = lv_mechanics("p1")
         solver.pressures[0].value = 1.0
         solver.solve()
         V = cavity()
-        constrained = VolumeConstrainedSolve(solver, cavity, 0, reuse_jacobian=reuse)
+        constrained = VolumeConstrainedSolve(solver, cavity, 0, reuse_jacobian=reuse,
+                                             stale_rate=rate)
         pressures = []
         for T in np.linspace(1.0, 8.0, 8):
             Ta.x.array[:] = T
             pressures.append(constrained.solve(lambda p: (V, 0.0)).pressure)
-        results[reuse] = (np.array(pressures), constrained.jacobian_builds)
-    np.testing.assert_allclose(results[True][0], results[False][0], rtol=1e-8)
-    assert results[True][1] <= 0.6 * results[False][1]     # measured: 16 vs 32 builds
+        results[name] = (np.array(pressures), constrained.jacobian_builds)
+    for name in ("kept", "strict"):
+        np.testing.assert_allclose(results[name][0], results["full"][0], rtol=1e-8)
+    assert results["kept"][1] <= 0.6 * results["full"][1]
+    assert results["kept"][1] < results["strict"][1] < results["full"][1]   # measured 4, 9, 32
+
+
+def test_constrained_solve_refuses_bad_rebuild_settings():
+    solver, _, cavity = lv_mechanics("p1")
+    for kwargs, match in (({"stale_rate": 1.0}, "stale_rate must lie in"),
+                          ({"stale_rate": 0.0}, "stale_rate must lie in"),
+                          ({"stale_max_it": 0}, "stale_max_it must be an integer")):
+        with pytest.raises(ValueError, match=match):
+            VolumeConstrainedSolve(solver, cavity, 0, **kwargs)
 
 
 @pytest.mark.parametrize("formulation", ["p1", "p2", "taylor-hood"])

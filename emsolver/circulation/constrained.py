@@ -14,12 +14,13 @@ Bordered Newton: with K = dR/du, g = dV/du (circulation-independent, `CavityVolu
 gradient_form`), per iteration two solves with the same LU factors
     K a = R,  K b = G,   dp = (c - g.a) / (g.b + dV_0D/dp),   u <- u - (a + b dp),  p <- p + dp
 (the linearisation K du + G dp = -R, g.du - V_0D' dp = -c, solved by eliminating du); g.b < 0
-and V_0D' <= 0, so the denominator does not vanish. One factorisation per iteration, as the
-MechanicsSolver's SNES. Written with PETSc KSP (the SNES's own, so its options -- MUMPS LU,
-or GMRES + GAMG -- apply) and the solver's public assembly methods rather than inside SNES:
-SNES solves for one vector unknown, and bordering its linear system with a scalar would need
-a nested matrix or a shell preconditioner, while this loop is 40 lines and reads as the
-equations above.
+and V_0D' <= 0, so the denominator does not vanish. Full Newton factors K every iteration, as
+the MechanicsSolver's SNES; with a kept K (below) b is kept with it: like K it only shapes the
+iteration, while the residual and the constraint decide convergence. Written with PETSc KSP
+(the SNES's own, so its options -- MUMPS LU, or GMRES + GAMG -- apply) and the solver's public
+assembly methods rather than inside SNES: SNES solves for one vector unknown, and bordering
+its linear system with a scalar would need a nested matrix or a shell preconditioner, while
+this loop is 40 lines and reads as the equations above.
 
 Sub-steps ramp the constraint with the tension: at load fraction s the target is
 V_n + s (V_0D(p) - V_n) (V_n: the volume at the start of the solve), so a large change of
@@ -33,13 +34,15 @@ state in 2, 4, ... sub-steps (the pressure stays an unknown in each), then
 MechanicsDivergence names t and step. With the solver's keep_unfolded the step (du, dp) is
 shortened until det F > 0.
 
-With the solver's `reuse_jacobian` (modified Newton, as MechanicsSolver) K and its LU factors
-are kept across iterations and steps: an iteration then costs a residual and two
-back-substitutions (the factorisation dominates a solve: ~75 % on the coarse P2 LV). K is
-rebuilt when `stale_max_it` iterations with it have not converged (continuing from there), for
-the next step when a solve needed more than stale_max_it // 2, and a failed try is repeated
-with full Newton before sub-stepping. Convergence is tested on the true residual and
-constraint, so the answer is the same to the tolerances.
+With the solver's `reuse_jacobian` (modified Newton) K and its LU factors are kept across
+iterations and steps: an iteration then costs a residual and one back-substitution. On the
+P2 LV the factorisation costs 25-70 iterations (MUMPS, 2 ranks: 143 ms vs 2.5 ms residual + 2.8
+ms back-substitution at 6.4k unknowns; 479 vs 4.9 + 7.0 ms at 13.8k), so K is rebuilt only when
+the kept one stops paying: when its contraction over the last two iterations is weaker than
+`stale_rate` per iteration (two, because the pressure update alternates large and small
+reductions) or after `stale_max_it` iterations with it, continuing from the current iterate;
+a failed try is repeated with full Newton before sub-stepping. Convergence is tested on the
+true residual and constraint, so the answer is the same to the tolerances.
 """
 from __future__ import annotations
 
@@ -76,11 +79,12 @@ class VolumeConstrainedSolve:
     cavity pressure and a CavityVolume on the same displacement.
 
     volume_rtol: |V - V_0D| <= volume_rtol * V; rtol, atol, max_it: the solver's SNES ones;
-    reuse_jacobian, stale_max_it: modified Newton (module docstring), by default the solver's."""
+    reuse_jacobian: modified Newton (module docstring), by default the solver's; stale_rate,
+    stale_max_it: when a kept K is rebuilt (module docstring)."""
 
     def __init__(self, solver: MechanicsSolver, cavity, load: int = 0,
                  volume_rtol: float = 1e-10, reuse_jacobian: bool | None = None,
-                 stale_max_it: int | None = None):
+                 stale_max_it: int = 20, stale_rate: float = 0.5):
         if not 0 <= load < len(solver.pressures):
             raise ValueError(f"VolumeConstrainedSolve: the solver has no load {load}")
         if not volume_rtol > 0:
@@ -97,7 +101,13 @@ class VolumeConstrainedSolve:
         self.jacobian_builds = 0
         self.reuse_jacobian = solver.reuse_jacobian if reuse_jacobian is None else \
             bool(reuse_jacobian)
-        self.stale_max_it = solver.stale_max_it if stale_max_it is None else int(stale_max_it)
+        if not (isinstance(stale_max_it, int) and stale_max_it >= 1):
+            raise ValueError(f"VolumeConstrainedSolve: stale_max_it must be an integer >= 1, "
+                             f"got {stale_max_it!r}")
+        if not 0 < stale_rate < 1:
+            raise ValueError(f"VolumeConstrainedSolve: stale_rate must lie in (0, 1), got "
+                             f"{stale_rate}")
+        self.stale_max_it, self.stale_rate = stale_max_it, float(stale_rate)
         self._have_jacobian = False   # K (and its factors) of an earlier iterate is in place
         self._rebuild = True          # build K at the next iteration
         self._full_newton = False     # this solve retries with a fresh K every iteration
@@ -126,7 +136,6 @@ class VolumeConstrainedSolve:
             if ok:
                 s.hold_pressure(k, p)
                 s.accept_loads()
-                self._rebuild = self._rebuild or iterations > self.stale_max_it // 2
                 return ConstrainedInfo(iterations, n, p, *info)
             self._full_newton = True      # a failed try: full Newton for the retries
         s.restart_loads()
@@ -170,15 +179,19 @@ class VolumeConstrainedSolve:
                 return True, it, p, (V, c, tuple(norms))
             if it == self.max_it:
                 break
-            if self._full_newton or self._rebuild or not self._have_jacobian or \
+            # two iterations' contraction with the kept K (from its second iterate: the
+            # first pressure update may raise the residual)
+            slow = since_build >= 3 and norms[-1] > self.stale_rate ** 2 * norms[-3]
+            if self._full_newton or self._rebuild or not self._have_jacobian or slow or \
                     since_build >= self.stale_max_it:
                 self.ksp.setOperators(s.assemble_jacobian(x))
                 self.jacobian_builds += 1
                 self._have_jacobian, self._rebuild, since_build = True, False, 0
+                # b = K^-1 G with K: kept with it (one back-substitution an iteration)
+                self._assemble_load(self._G, Gv)
+                self.ksp.solve(Gv, b)
             since_build += 1
             self.ksp.solve(R, a)
-            self._assemble_load(self._G, Gv)
-            self.ksp.solve(Gv, b)
             self._assemble_load(self._g, gv)
             denominator = gv.dot(b) + dV_0D
             if not (np.isfinite(denominator) and denominator != 0.0):
