@@ -61,8 +61,10 @@ class CaseConfig:
     scenario: str = _f("S4", "S1 no feedback, S2 +conductivity, S3 +I_sac, S4 +convection",
                        choices=tuple(SCENARIOS))
     t_end: float = _f(400.0, "ms; one beat, as the paper's traces", lo=0.0, lo_open=True)
-    dt: float = _f(0.05, "ms; paper gives none. Converged AT/APD to <1 % vs 0.025 (see tests)",
-                   lo=0.0, lo_open=True, hi=1.0)
+    dt: float = _f(0.1, "ms; paper gives none. 0.1 vs 0.025 (emsolver study paper's dt check): "
+                        "AT at M1/M2 -0.04/-0.10 ms, APD -0.04/-0.06 %, far below the grid's "
+                        "own AT error (M2 2.3 ms late at 2601 DOFs); half the cost of 0.05 "
+                        "(benchmarks/RESULTS.md, Run cost)", lo=0.0, lo_open=True, hi=1.0)
     mechanics_every: int = _f(1, "solve mechanics every k steps (paper: every step)", lo=1)
 
 

@@ -21,6 +21,7 @@ _ROLLERS_4 = [{"type": "roller", "where": "left", "component": 0},
               {"type": "roller", "where": "top", "component": 1}]
 
 PAPER_2D_V1 = {
+    "case": {"dt": 0.05},   # the default until issue 18 item 5 (now 0.1: config.py, CaseConfig)
     "mechanics": {"bcs": _ROLLERS_4,
                   "passive": {"law": "orthotropic", "c": 0.88, "b_l": 4.625, "b_t": 0.895,
                               "b_lt": 0.815, "K": 350.0}},

@@ -18,6 +18,7 @@ def test_paper_2d_v1_is_the_old_defaults_stated_explicitly():
     assert (v1["cell"]["G_sac"], v1["cell"]["G_Ko"], v1["cell"]["v_R"]) == (p.G_sac, p.G_Ko,
                                                                             p.v_R)
     assert v1["active"]["preset"] == "tt06" and d["active"].get("preset") in ("tt06", "default")
+    assert v1["case"].pop("dt") == 0.05 and d["case"].pop("dt") == 0.1   # issue 18 item 5
     for sec in ("cell", "active"):
         for k in ("G_sac", "G_Ko", "v_R", "preset"):
             v1[sec].pop(k, None), d[sec].pop(k, None)

@@ -53,8 +53,8 @@ def test_plan_has_every_run_of_the_paper():
     r = res["case2b_fatp0.3_S3_big"].cfg.regions[0]
     assert (r.lower, r.upper, r.f_atp) == ((0.0938, 0.0938), (0.3125, 0.3125), 0.003)
     assert res["case2b_fatp0_S3"].folder == "case1_S3"
-    # grid 2601 and dt 0.05 are the default discretisation: Case 1 S4
-    assert res["grid_2601"].folder == res["dt_0.05"].folder == "case1_S4"
+    # grid 2601 and dt 0.1 are the default discretisation: Case 1 S4
+    assert res["grid_2601"].folder == res["dt_0.1"].folder == "case1_S4"
     assert all(res[f"grid_{n}"].cfg.case.scenario == "S4" for n in (441, 625, 841, 1089))
     # 21 distinct runs
     assert len({r.folder for r in res.values()}) == 21

@@ -11,7 +11,7 @@ configuration) per run the paper shows:
                region [0.0938, 0.3125]^2 (S3);
   Case 2b      f_ATP 0, 0.1, 0.3, 0.5 % in the region (S3), and 0.3 % in the enlarged region.
 Ko 5.4 and f_ATP 0 are the healthy values, so those runs carry no region and are the Case 1 runs;
-the grid 2601 and dt 0.05 runs are Case 1 S4. Runs whose resolved configurations agree (apart
+the grid 2601 and dt 0.1 runs are Case 1 S4. Runs whose resolved configurations agree (apart
 from case.name) are executed once: the first name in plan order owns the folder
 <out>/runs/<name>, the others point to it (study.json, REPORT.md list the mapping).
 
@@ -114,11 +114,20 @@ class Resolved:
     overrides: list[str]        # everything passed to `emsolver run --set`
 
 
+# Every run of the study: the report draws its figures from the runs' probes, maps and
+# snapshots, so the runs skip their own pictures and VTX frames (~2.5 s a run; `emsolver plot
+# runs/NAME` draws a run's pictures afterwards), and the study reruns an interrupted run from
+# its start (execution.py), so only the final checkpoint is written (0.5 s a run). The base
+# overrides can turn any of them back on.
+STUDY_OUTPUT = ("output.plots=false", "output.vtx_interval=0.0",
+                "output.checkpoint_interval=0.0")
+
+
 def run_overrides(spec: RunSpec, base_overrides=(), t_end: float | None = None,
                   name: str | None = None) -> list[str]:
-    """The `--set` items of one run: the base overrides, the run's own, then --t-end (with
-    snapshots that a shortened run reaches) and the case name."""
-    ov = list(base_overrides) + list(spec.overrides)
+    """The `--set` items of one run: STUDY_OUTPUT, the base overrides, the run's own, then
+    --t-end (with snapshots that a shortened run reaches) and the case name."""
+    ov = list(STUDY_OUTPUT) + list(base_overrides) + list(spec.overrides)
     if t_end is not None:
         ov.append(f"case.t_end={float(t_end)!r}")
         if t_end < max(PAPER_SNAPSHOTS):
