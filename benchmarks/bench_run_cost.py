@@ -45,6 +45,8 @@ def load() -> str:
 # --phases --old: the paths before issue 18 item 5, selected in the run's own process
 OLD_PATHS = {
     "mumps": "import emsolver.mechanics as m; m.SERIAL_LU_MAX_UNKNOWNS = 0",
+    # the monodomain matrix through PETSc's MatSetValues on one rank too
+    "petsc_assembly": "import emsolver.monodomain as m; m.SERIAL_CSR_ASSEMBLY = False",
 }
 
 

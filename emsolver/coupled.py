@@ -324,26 +324,33 @@ class CoupledSolver:
     # --------------------------------------------------------------------------- checks
     def check_finite(self) -> None:
         """Raise SimulationDiverged naming the field, time and a location of a NaN/Inf."""
-        fields = {"v": self.electrics.v.x.array[: self.n_owned]}
+        v = self.electrics.v.x.array[: self.n_owned]
+        arrays = [v, self.cell.states, self.active.states, self.lam]
+        # every step: one test per array; the fields are named only after a failure
+        bad = None
+        if not all(np.isfinite(a).all() for a in arrays):
+            bad = self._name_non_finite(v)
+        if not self.comm.allreduce(bad is not None, op=MPI.LOR):
+            return
+        first = next(b for b in self.comm.allgather(bad) if b is not None)
+        raise SimulationDiverged(f"non-finite value at t = {self.t:.4g} ms (step {self.n}): {first}")
+
+    def _name_non_finite(self, v) -> str | None:
+        fields = {"v": v}
         for i, name in enumerate(self.cell.state_names):
             fields[f"cell.{name}"] = self.cell.states[i]
         for i, name in enumerate(self.active.state_names):
             fields[f"active.{name}"] = self.active.states[i]
         if self.mechanics is not None:
             fields["lambda"] = self.lam
-        bad = None
         for name, arr in fields.items():
             ok = np.isfinite(arr)
             if not ok.all():
                 i = int(np.argmin(ok))
                 x = self.Ve.tabulate_dof_coordinates()[i]
                 gdim = self.mesh_e.geometry.dim
-                bad = f"{name} is {arr[i]} at x = ({', '.join(f'{c:.4g}' for c in x[:gdim])})"
-                break
-        bads = self.comm.allgather(bad)
-        first = next((b for b in bads if b is not None), None)
-        if first is not None:
-            raise SimulationDiverged(f"non-finite value at t = {self.t:.4g} ms (step {self.n}): {first}")
+                return f"{name} is {arr[i]} at x = ({', '.join(f'{c:.4g}' for c in x[:gdim])})"
+        return None
 
 
 def _merge(a: dict, b: dict) -> dict:

@@ -34,10 +34,12 @@ def plot_run(rundir, comm: MPI.Comm = MPI.COMM_WORLD) -> list[Path]:
     elif (rundir / "fields.npz").is_file():
         import numpy as np
         d = np.load(rundir / "fields.npz")
-        out.append(plotting.plot_field_map(d["x"], d["Ko"], rundir / "Ko.png",
-                                           "[K+]o", "mM"))
-        out.append(plotting.plot_field_map(d["x"], 100 * d["f_atp"], rundir / "f_atp.png",
-                                           "f_ATP", "%"))
+        # a uniform field is one number, the config's: drawn only where a region changes it
+        for key, scale, label, unit in (("Ko", 1.0, "[K+]o", "mM"), ("f_atp", 100.0, "f_ATP",
+                                                                      "%")):
+            if np.ptp(d[key]) > 0:
+                out.append(plotting.plot_field_map(d["x"], scale * d[key],
+                                                   rundir / f"{key}.png", label, unit))
     if (rundir / "pv.csv").is_file():
         from .circulation.pv_figure import plot_pv_loop
         out.append(plot_pv_loop(rundir / "pv.csv", rundir / "pv.png", title=name))

@@ -32,6 +32,9 @@ __all__ = ["Feedback", "MonodomainParameters", "MonodomainSolver", "SolverOption
 
 _ids = itertools.count()
 
+# One rank: assemble the matrix into dolfinx's CSR arrays, shared with PETSc (see __init__).
+SERIAL_CSR_ASSEMBLY = True
+
 
 @dataclass(frozen=True)
 class MonodomainParameters:
@@ -156,7 +159,19 @@ class MonodomainSolver:
                           pullback=feedback.pullback, convection=feedback.convection,
                           lumped=params.lumped, quadrature_degree=params.quadrature_degree)
         self._a, self._L = jit.form(a), jit.form(L)
-        self._A = fem_petsc.create_matrix(self._a)
+        self._A_csr = None
+        if mesh.comm.size == 1 and SERIAL_CSR_ASSEMBLY:
+            # One rank: assemble into dolfinx's own CSR matrix, whose arrays the PETSc matrix
+            # shares (no MatSetValues per cell: 0.57 -> 0.39 ms a step on the default case,
+            # the same matrix bit for bit, benchmarks/RESULTS.md)
+            self._A_csr = fem.create_matrix(self._a)
+            n = self._A_csr.index_map(0).size_local
+            self._csr_rows = self._A_csr.indptr.astype(PETSc.IntType)  # kept alive: PETSc uses it
+            self._A = PETSc.Mat().createAIJWithArrays(
+                (n, n), (self._csr_rows, self._A_csr.indices, self._A_csr.data),
+                comm=mesh.comm)
+        else:
+            self._A = fem_petsc.create_matrix(self._a)
         self._b = fem_petsc.create_vector(self._L)
         # Without pull-back or convection (S1) L = M (chi Cm v^n/dt - chi Cm I_ion + I_app) with
         # a mass matrix M that never changes: one mat-vec instead of a form assembly per step
@@ -348,8 +363,12 @@ class MonodomainSolver:
     def _assemble_matrix(self) -> None:
         tel = self.telemetry
         with tel.phase("monodomain.matrix"):
-            self._A.zeroEntries()
-            fem_petsc.assemble_matrix(self._A, self._a)
+            if self._A_csr is not None:
+                self._A_csr.data[:] = 0.0
+                fem.assemble_matrix(self._A_csr, self._a)
+            else:
+                self._A.zeroEntries()
+                fem_petsc.assemble_matrix(self._A, self._a)
             self._A.assemble()
             rebuild = (self._pc_stale
                        or self._reassemblies_since_pc + 1 >= self.options.pc_rebuild_every)
