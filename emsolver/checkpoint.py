@@ -1,8 +1,9 @@
 """Checkpoint/restart of a CoupledSolver: the whole state needed to continue a run as if it had
 never stopped, written on N ranks and readable on M ranks.
 
-What is stored is the solver's state registry, `CoupledSolver.state()` (emsolver/state.py), and
-the activation maps' `state()`, each entry under its own name:
+What is stored is the solver's state registry, `CoupledSolver.state()` (emsolver/state.py), the
+activation maps' `state()` and the `state()` of any other per-DOF outputs (e.g. the regional
+readout's resting potential, as regional.*), each entry under its own name:
     electrics.bp       (ADIOS2, adios4dolfinx) the electrical mesh in input order and, on it,
                        every Function of the state on that mesh (v, T_A, u_e, u_e_prev, the
                        monodomain solver's copies of the deformation) and every per-DOF array
@@ -149,11 +150,14 @@ def _complete(folder: Path) -> bool:
 
 
 # --------------------------------------------------------------------------- the fields
-def _entries(solver, maps) -> dict:
-    """The state to store: the solver's registry and, if given, the maps' (as maps.*)."""
+def _entries(solver, maps, outputs=None) -> dict:
+    """The state to store: the solver's registry and, if given, the maps' (as maps.*) and each
+    output's (as NAME.*, outputs = {NAME: object with state()})."""
     out = dict(solver.state())
     if maps is not None:
         out |= prefixed("maps", maps.state())
+    for name, part in (outputs or {}).items():
+        out |= prefixed(name, part.state())
     return out
 
 
@@ -218,11 +222,13 @@ def _differences(stored: dict, here: dict, prefix: str = "") -> list[str]:
 
 
 # --------------------------------------------------------------------------------- save
-def save_checkpoint(path, solver, maps=None, extra: dict | None = None) -> Path:
+def save_checkpoint(path, solver, maps=None, extra: dict | None = None,
+                    outputs: dict | None = None) -> Path:
     """Collective. Write the full state of `solver` (a CoupledSolver) and, if given, of the
-    ActivationMaps `maps` to the folder `path`, replacing an earlier checkpoint there only once
-    the new one is complete. `extra` (JSON-able; e.g. the config text, probe positions) is stored
-    with t and n and handed back by load_checkpoint. Returns path."""
+    ActivationMaps `maps` and of the `outputs` ({NAME: object whose state() holds per-DOF
+    arrays}) to the folder `path`, replacing an earlier checkpoint there only once the new one
+    is complete. `extra` (JSON-able; e.g. the config text, probe positions) is stored with t and
+    n and handed back by load_checkpoint. Returns path."""
     import adios4dolfinx as a4
 
     path = Path(path)
@@ -230,7 +236,7 @@ def save_checkpoint(path, solver, maps=None, extra: dict | None = None) -> Path:
     if maps is not None and not comm.allreduce(maps.num_points == solver.n_owned, op=MPI.LAND):
         raise ValueError(f"save_checkpoint: the maps have {maps.num_points} points, the solver "
                          f"{solver.n_owned} owned electrical DOFs on rank {comm.rank}")
-    entries = _entries(solver, maps)
+    entries = _entries(solver, maps, outputs)
     meta = {"format": FORMAT, "version": VERSION, "t": float(solver.t), "n": int(solver.n),
             "ranks": comm.size, "emsolver": __version__,
             "written": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
@@ -260,7 +266,7 @@ def save_checkpoint(path, solver, maps=None, extra: dict | None = None) -> Path:
 
     tmp = Path(_on_root(comm, prepare))
     try:
-        _write_fields(a4, tmp, solver, maps)
+        _write_fields(a4, tmp, solver, entries)
         comm.barrier()
 
         def finish():
@@ -287,9 +293,8 @@ def save_checkpoint(path, solver, maps=None, extra: dict | None = None) -> Path:
     return path
 
 
-def _write_fields(a4, folder: Path, solver, maps) -> None:
+def _write_fields(a4, folder: Path, solver, entries) -> None:
     t = float(solver.t)
-    entries = _entries(solver, maps)
     files = {FILES[part]: mesh for part, mesh in solver.meshes().items()}
     fields = {fname: [("geometry", _geometry(mesh))] for fname, mesh in files.items()}
     for name, item in entries.items():
@@ -338,11 +343,11 @@ def read_checkpoint_meta(path, comm: MPI.Comm = MPI.COMM_WORLD) -> dict:
     return _on_root(comm, read)
 
 
-def load_checkpoint(path, solver, maps=None) -> dict:
+def load_checkpoint(path, solver, maps=None, outputs: dict | None = None) -> dict:
     """Collective. Restore the state saved by save_checkpoint into `solver` (a CoupledSolver built
-    for the run, on any number of ranks) and `maps` (an ActivationMaps over the solver's owned
-    electrical DOFs) in place; t and n included. Returns the `extra` dict saved with it (numpy
-    arrays in it come back as lists).
+    for the run, on any number of ranks), `maps` (an ActivationMaps over the solver's owned
+    electrical DOFs) and the `outputs` (as given to save_checkpoint) in place; t and n included.
+    Returns the `extra` dict saved with it (numpy arrays in it come back as lists).
 
     Must match, else one ValueError naming every difference, raised before the solver is
     touched: the solver's identity (the tissue section of the config, the cell and active
@@ -368,7 +373,7 @@ def load_checkpoint(path, solver, maps=None) -> dict:
     if diffs:
         raise ValueError(f"load_checkpoint: {folder} does not match this solver: "
                          + "; ".join(diffs))
-    entries = _entries(solver, maps)
+    entries = _entries(solver, maps, outputs)
     stored = meta.get("fields", {})
     needed = _field_names(solver, entries)
     for fname, names in needed.items():

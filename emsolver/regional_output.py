@@ -43,7 +43,7 @@ from .iohelpers import CsvAppender, read_csv
 from .ventricular.aha import NUM_SEGMENTS
 from .ventricular.readouts import CLASS_NAMES, classify
 
-__all__ = ["is_ventricle", "RegionalOutput", "strain_readouts", "STRAIN_READOUTS",
+__all__ = ["is_ventricle", "RegionalOutput", "RestingPotential", "strain_readouts", "STRAIN_READOUTS",
            "BORDER_DISTANCE"]
 
 BORDER_DISTANCE = 0.2     # cm beyond a region's transition zone that counts as its border
@@ -103,15 +103,36 @@ def _json(v):
     return None if v is None or not np.isfinite(v) else float(v)
 
 
+class RestingPotential:
+    """The resting potential V_rest per owned electrical DOF: v at the last sample before the
+    first stimulus (at t = 0 if none precedes it), NaN until sampled. It is state: its
+    `state()` goes into the checkpoint (as regional.v_rest), so a restart that resumes after
+    the stimulus keeps it."""
+
+    def __init__(self, num_points: int, stimuli=()):
+        self._stimulus_start = min((st.start for st in stimuli), default=np.inf)
+        self.v_rest = np.full(int(num_points), np.nan)
+
+    def sample(self, t: float, v) -> None:
+        if t < self._stimulus_start or (t == 0.0 and np.isnan(self.v_rest).all()):
+            self.v_rest[:] = v
+
+    def state(self) -> dict:
+        return {"v_rest": self.v_rest}
+
+
 class RegionalOutput:
     """regional.csv during the run, run.json "regional" and the bullseyes at the end.
 
     cfg: the RunConfig (a ventricle: is_ventricle); solver: the CoupledSolver (its owned
     electrical DOFs, lam / dlam, and the ventricular coordinates it was built with, else made
-    here from its electrical geometry); mode / t_max: as CsvAppender (a restart appends)."""
+    here from its electrical geometry); mode / t_max: as CsvAppender (a restart appends);
+    rest: the RestingPotential to sample (a restart's, restored from the checkpoint), else a
+    new one."""
 
     def __init__(self, cfg, solver, outdir, comm: MPI.Comm = MPI.COMM_WORLD, mode: str = "w",
-                 t_max: float | None = None, border_distance: float = BORDER_DISTANCE):
+                 t_max: float | None = None, border_distance: float = BORDER_DISTANCE,
+                 rest: RestingPotential | None = None):
         from .regions import indicator
         from .ventricular.from_config import ventricular_coordinates
         from .ventricular.indicators import sample
@@ -134,10 +155,7 @@ class RegionalOutput:
         # nodes per group, over all ranks: fixed, so counted once
         counts = sum(np.bincount(g, minlength=self._num_groups) for g in self._groups)
         self._counts = comm.allreduce(np.asarray(counts, float), MPI.SUM)
-        # the resting potential: v at the last sample before the first stimulus (at t = 0 if
-        # none precedes it); a restart's earlier value is not kept (NaN unless re-sampled)
-        self._stimulus_start = min((st.start for st in cfg.stimuli), default=np.inf)
-        self.v_rest = np.full(n, np.nan)
+        self.rest = RestingPotential(n, cfg.stimuli) if rest is None else rest
         self.csv = None
         if solver.mechanics is not None:
             header = ["t"]
@@ -161,8 +179,7 @@ class RegionalOutput:
     def sample(self, t: float) -> None:
         """Append the mean lambda and dlambda/dt of every segment and class at time t; keep v
         while no stimulus has started."""
-        if t < self._stimulus_start or (t == 0.0 and np.isnan(self.v_rest).all()):
-            self.v_rest[:] = self.solver.electrics.v.x.array[: self.solver.n_owned]
+        self.rest.sample(t, self.solver.electrics.v.x.array[: self.solver.n_owned])
         if self.csv is None:
             return
         lam, dlam = self._means(self.solver.lam), self._means(self.solver.dlam)
@@ -182,7 +199,7 @@ class RegionalOutput:
         from .ventricular.regional import regional_summary, write_bullseyes
 
         self.close()
-        fields = {"AT": maps.at, "RT": maps.rt, "APD": maps.apd, "V_rest": self.v_rest,
+        fields = {"AT": maps.at, "RT": maps.rt, "APD": maps.apd, "V_rest": self.rest.v_rest,
                   "V_diastolic": maps.v_r,
                   # the share of nodes that activated (an inexcitable zone has no AT / APD)
                   "activated": np.isfinite(maps.at).astype(float)}

@@ -101,8 +101,14 @@ def run_case(cfg: RunConfig, outdir: str | Path, comm: MPI.Comm = MPI.COMM_WORLD
     n = solver.n_owned
     v = solver.electrics.v
     maps = ActivationMaps(n, v_rest=v.x.array[:n].copy())
+    # per-DOF output state the checkpoint keeps besides the maps (a ventricle's V_rest)
+    outputs = {}
+    if cfg.dim == 3:
+        from .regional_output import RestingPotential, is_ventricle
+        if is_ventricle(cfg):
+            outputs["regional"] = RestingPotential(n, cfg.stimuli)
     if restart:
-        load_checkpoint(ckpt, solver, maps)
+        load_checkpoint(ckpt, solver, maps, outputs)
         info["restarted_from"] = solver.t
     else:
         c = cfg.cell
@@ -135,10 +141,10 @@ def run_case(cfg: RunConfig, outdir: str | Path, comm: MPI.Comm = MPI.COMM_WORLD
         if not restart:   # the undeformed cavity
             pv_csv.append(list(solver.initial_pressure_volume()))
     regional = None
-    if cfg.dim == 3:
-        from .regional_output import RegionalOutput, is_ventricle
-        if is_ventricle(cfg):
-            regional = RegionalOutput(cfg, solver, outdir, comm, mode=mode, t_max=t_max)
+    if "regional" in outputs:
+        from .regional_output import RegionalOutput
+        regional = RegionalOutput(cfg, solver, outdir, comm, mode=mode, t_max=t_max,
+                                  rest=outputs["regional"])
     vtx, lam_fn = [], None
     if cfg.output.vtx_interval > 0:
         tag = f"_from{t0:g}ms" if restart else ""   # a restart never overwrites earlier frames
@@ -180,7 +186,8 @@ def run_case(cfg: RunConfig, outdir: str | Path, comm: MPI.Comm = MPI.COMM_WORLD
 
     def checkpoint():
         with tel.phase("checkpoint"):
-            save_checkpoint(ckpt, solver, maps, extra={"status": info["status"]})
+            save_checkpoint(ckpt, solver, maps, extra={"status": info["status"]},
+                            outputs=outputs)
 
     status = "finished"
     try:

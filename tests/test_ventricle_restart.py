@@ -1,7 +1,10 @@
 """Restarting a ventricle run (issue 16): the electrical mesh of a gmsh geometry is the mechanics
 mesh refined by dolfinx.mesh.refine, whose fine cells are numbered per partition, so a
 checkpoint restarts on the same number of ranks only -- and then repeats the uninterrupted run
-bit for bit -- while another number of ranks is refused with one message naming it."""
+bit for bit (the regional readout's V_rest too, sampled before a stimulus that started before
+the restart) -- while another number of ranks is refused with one message naming it."""
+import json
+
 import numpy as np
 import pytest
 from mpi4py import MPI
@@ -15,7 +18,8 @@ from emsolver.run import run_case
 LV = ["geometry.kind=lv_ellipsoid", "geometry.mesh_size=5.0", "fibres.kind=lv_rule",
       "case.dt=0.1", "cell.prepace_beats=0", "output.plots=false", "output.vtx_interval=0",
       "output.snapshots=[]", "output.checkpoint_interval=0",
-      'mechanics.loads=[{where="ENDO", curve="ramp", value=1.0, ramp_time=2.0}]']
+      'mechanics.loads=[{where="ENDO", curve="ramp", value=1.0, ramp_time=2.0}]',
+      'stimuli=[{shape="endocardium", t_max=0.1, start=0.5, duration=1.0}]']
 
 
 def test_lv_restart_repeats_the_run_and_refuses_another_rank_count(tmp_shared):
@@ -29,6 +33,12 @@ def test_lv_restart_repeats_the_run_and_refuses_another_rank_count(tmp_shared):
             a, b = read_csv(tmp_shared / "whole" / name), read_csv(part / name)
             for k in a:
                 np.testing.assert_array_equal(a[k], b[k], err_msg=f"{name}: {k}")
+        whole, resumed = (json.loads((f / "run.json").read_text())["regional"]
+                          for f in (tmp_shared / "whole", part))
+        v_rest = whole["segments"]["V_rest"]
+        assert all(v is not None and -90 < v < -80 for v in v_rest), v_rest
+        assert resumed["segments"]["V_rest"] == v_rest
+        assert [r["V_rest"] for r in resumed["regions"]] == [r["V_rest"] for r in whole["regions"]]
     if comm.size == 1:
         assert build_solver(load_config(None, LV + ["case.t_end=2"])).identity[
             "restart_needs_the_same_number_of_ranks"] == 1
