@@ -43,8 +43,8 @@ from .iohelpers import CsvAppender, read_csv
 from .ventricular.aha import NUM_SEGMENTS
 from .ventricular.readouts import CLASS_NAMES, classify
 
-__all__ = ["is_ventricle", "RegionalOutput", "RestingPotential", "strain_readouts", "STRAIN_READOUTS",
-           "BORDER_DISTANCE"]
+__all__ = ["is_ventricle", "RegionalOutput", "RestingPotential", "strain_readouts",
+           "STRAIN_READOUTS", "BORDER_DISTANCE"]
 
 BORDER_DISTANCE = 0.2     # cm beyond a region's transition zone that counts as its border
 STRAIN_READOUTS = ("peak_shortening", "systolic_bulging", "systolic_lengthening")

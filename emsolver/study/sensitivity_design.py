@@ -68,10 +68,10 @@ DEFAULT_DESIGN: dict = {
         # The cheap discretisation (issue 18 item 5): 21x21 electrical nodes on 4x4 mechanics
         # cells (the paper's coarsest grid, 441 DOFs), dt 0.1 ms (the paper study's dt check),
         # mechanics every 4th step (0.4 ms: stretch, peak T_A and peak dlambda/dt at M1 agree
-        # with every 2nd step to 0.1 %, APD exactly), no pictures: ~7 s a run instead of ~27 s.
+        # with every 2nd step to 0.1 %, APD exactly), no snapshots (and, as every study run, no
+        # pictures: plan.STUDY_OUTPUT): ~7 s a run instead of ~27 s.
         "base": ["tissue.mech_cells=[4, 4]", "tissue.refinement=5", "case.dt=0.1",
-                 "case.mechanics_every=4", "output.plots=false", "output.vtx_interval=0.0",
-                 "output.checkpoint_interval=0.0", "output.snapshots=[]"],
+                 "case.mechanics_every=4", "output.snapshots=[]"],
     },
     "factors": [
         {"name": "bc", "baseline": "rollers_4",
