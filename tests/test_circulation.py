@@ -251,10 +251,37 @@ def test_modified_newton_gives_the_full_newton_answer_with_fewer_jacobians():
     assert results["kept"][1] < results["strict"][1] < results["full"][1]   # measured 4, 9, 32
 
 
+def test_the_factorisation_cost_sets_how_long_a_kept_jacobian_lives():
+    """The renewal rule (constrained.py, VolumeConstrainedSolve._stale): a K kept from an
+    earlier solve is rebuilt once this solve's iterations, taken and predicted, exceed its
+    average cost per solve with the factorisation counted as `factorisation_cost`
+    iterations. Free factorisations rebuild K as soon as a solve costs more than average,
+    dear ones keep it to the stagnation guard; the pressures agree to the tolerances."""
+    results = {}
+    for cost in (0.0, 1e6):
+        solver, Ta, cavity = lv_mechanics("p1")
+        solver.pressures[0].value = 1.0
+        solver.solve()
+        V = cavity()
+        constrained = VolumeConstrainedSolve(solver, cavity, 0, reuse_jacobian=True,
+                                             factorisation_cost=cost)
+        pressures, iterations = [], 0
+        for T in np.linspace(1.0, 8.0, 8):
+            Ta.x.array[:] = T
+            info = constrained.solve(lambda p: (V, 0.0))
+            pressures.append(info.pressure)
+            iterations += info.iterations
+        results[cost] = (np.array(pressures), constrained.jacobian_builds, iterations)
+    np.testing.assert_allclose(results[0.0][0], results[1e6][0], rtol=1e-8)
+    assert results[0.0][1] > results[1e6][1]        # more factorisations ...
+    assert results[0.0][2] < results[1e6][2]        # ... for fewer iterations
+
+
 def test_constrained_solve_refuses_bad_rebuild_settings():
     solver, _, cavity = lv_mechanics("p1")
     for kwargs, match in (({"stale_rate": 1.0}, "stale_rate must lie in"),
                           ({"stale_rate": 0.0}, "stale_rate must lie in"),
+                          ({"factorisation_cost": -1.0}, "factorisation_cost must be >= 0"),
                           ({"stale_max_it": 0}, "stale_max_it must be an integer")):
         with pytest.raises(ValueError, match=match):
             VolumeConstrainedSolve(solver, cavity, 0, **kwargs)

@@ -36,13 +36,20 @@ shortened until det F > 0.
 
 With the solver's `reuse_jacobian` (modified Newton) K and its LU factors are kept across
 iterations and steps: an iteration then costs a residual and one back-substitution. On the
-P2 LV the factorisation costs 25-70 iterations (MUMPS, 2 ranks: 143 ms vs 2.5 ms residual + 2.8
-ms back-substitution at 6.4k unknowns; 479 vs 4.9 + 7.0 ms at 13.8k), so K is rebuilt only when
-the kept one stops paying: when its contraction over the last two iterations is weaker than
-`stale_rate` per iteration (two, because the pressure update alternates large and small
-reductions) or after `stale_max_it` iterations with it, continuing from the current iterate;
-a failed try is repeated with full Newton before sub-stepping. Convergence is tested on the
-true residual and constraint, so the answer is the same to the tolerances.
+P2 LV a factorisation costs as much as 27-100 such iterations (MUMPS, 2 ranks: 143 ms vs 2.5 ms
+residual + 2.8 ms back-substitution at 6.4k unknowns; 2.9 s vs 10.5 + 29 ms at 32k), so K is
+renewed by a cost rule (`_stale`): a K kept from an earlier solve is rebuilt once this
+solve's iterations with it -- those taken plus those its contraction rate predicts to the
+tolerance -- exceed its average cost per solve so far, the factorisation counted as
+`factorisation_cost` iterations (by default `factorisation_cost_model`, a fit of the
+measured ratio, so that runs are deterministic). This is the renewal rule 'replace when the
+marginal cost exceeds the average'. K is also rebuilt when the contraction over the last
+two iterations is weaker than `stale_rate` per iteration (two, because the pressure update
+alternates large and small reductions) or after `stale_max_it` iterations with it; the
+solve continues from the current iterate. A failed try (a kept K far from the new tangent
+can diverge in the isovolumic contraction) is repeated once with K fresh at its start, then
+with full Newton, then in sub-steps. Convergence is tested on the true residual and
+constraint, so the answer is the same to the tolerances.
 """
 from __future__ import annotations
 
@@ -58,7 +65,8 @@ from emsolver.mechanics import MechanicsDivergence, MechanicsSolver
 
 from .windkessel import ClosedLoopWindkessel
 
-__all__ = ["ConstrainedInfo", "VolumeConstrainedSolve", "CirculationCoupling"]
+__all__ = ["ConstrainedInfo", "VolumeConstrainedSolve", "CirculationCoupling",
+           "factorisation_cost_model"]
 
 # V_0D(p) -> (volume, d volume / dp)
 VolumeTarget = Callable[[float], tuple[float, float]]
@@ -72,6 +80,7 @@ class ConstrainedInfo:
     volume: float          # V(u) at the solution, mL
     volume_error: float    # V(u) - V_0D(p), mL
     residuals: tuple       # ||R|| of the last sub-step's iterations
+    jacobian_builds: int = 0   # K assembled and factorised in this solve
 
 
 class VolumeConstrainedSolve:
@@ -80,11 +89,12 @@ class VolumeConstrainedSolve:
 
     volume_rtol: |V - V_0D| <= volume_rtol * V; rtol, atol, max_it: the solver's SNES ones;
     reuse_jacobian: modified Newton (module docstring), by default the solver's; stale_rate,
-    stale_max_it: when a kept K is rebuilt (module docstring)."""
+    stale_max_it, factorisation_cost: when a kept K is rebuilt (module docstring)."""
 
     def __init__(self, solver: MechanicsSolver, cavity, load: int = 0,
                  volume_rtol: float = 1e-10, reuse_jacobian: bool | None = None,
-                 stale_max_it: int = 20, stale_rate: float = 0.5):
+                 stale_max_it: int = 20, stale_rate: float = 0.9,
+                 factorisation_cost: float | None = None):
         if not 0 <= load < len(solver.pressures):
             raise ValueError(f"VolumeConstrainedSolve: the solver has no load {load}")
         if not volume_rtol > 0:
@@ -108,6 +118,14 @@ class VolumeConstrainedSolve:
             raise ValueError(f"VolumeConstrainedSolve: stale_rate must lie in (0, 1), got "
                              f"{stale_rate}")
         self.stale_max_it, self.stale_rate = stale_max_it, float(stale_rate)
+        if factorisation_cost is None:
+            factorisation_cost = factorisation_cost_model(solver.create_vector().getSize())
+        if not factorisation_cost >= 0:
+            raise ValueError(f"VolumeConstrainedSolve: factorisation_cost must be >= 0, got "
+                             f"{factorisation_cost}")
+        self.factorisation_cost = float(factorisation_cost)
+        self._k_solves = 0            # solves the kept K has served (this one included)
+        self._k_iterations = 0        # iterations it has served
         self._have_jacobian = False   # K (and its factors) of an earlier iterate is in place
         self._rebuild = True          # build K at the next iteration
         self._full_newton = False     # this solve retries with a fresh K every iteration
@@ -120,11 +138,11 @@ class VolumeConstrainedSolve:
         p_start = float(s.pressures[k].value)
         s.begin_loads()
         V_start = self.cavity()
-        iterations = 0
+        iterations, builds = 0, self.jacobian_builds
         self._full_newton = not self.reuse_jacobian
         tries = [1] + ([1] if self.reuse_jacobian else []) + \
             [2 ** h for h in range(1, s.max_halvings + 1)]
-        for n in tries:
+        for i, n in enumerate(tries):
             s.restart_loads()
             p = p_start
             for j in range(1, n + 1):
@@ -136,8 +154,13 @@ class VolumeConstrainedSolve:
             if ok:
                 s.hold_pressure(k, p)
                 s.accept_loads()
-                return ConstrainedInfo(iterations, n, p, *info)
-            self._full_newton = True      # a failed try: full Newton for the retries
+                return ConstrainedInfo(iterations, n, p, *info,
+                                       jacobian_builds=self.jacobian_builds - builds)
+            # a failed try: once more with a K fresh at the start, then full Newton
+            if i == 0 and self.reuse_jacobian:
+                self._rebuild = True
+            else:
+                self._full_newton = True
         s.restart_loads()
         s.hold_pressure(k, p_start)
         s.set_load_fraction(1.0)
@@ -174,23 +197,26 @@ class VolumeConstrainedSolve:
             r_ref = max(r_ref, rnorm)
             if not (np.isfinite(rnorm) and np.isfinite(c)):
                 return False, it, p, None
-            if rnorm <= max(self.atol, self.rtol * r_ref) and \
+            tolerance = max(self.atol, self.rtol * r_ref)
+            if rnorm <= tolerance and \
                     abs(c) <= self.volume_rtol * abs(V):
                 return True, it, p, (V, c, tuple(norms))
             if it == self.max_it:
                 break
-            # two iterations' contraction with the kept K (from its second iterate: the
-            # first pressure update may raise the residual)
-            slow = since_build >= 3 and norms[-1] > self.stale_rate ** 2 * norms[-3]
-            if self._full_newton or self._rebuild or not self._have_jacobian or slow or \
-                    since_build >= self.stale_max_it:
+            if self._full_newton or self._rebuild or not self._have_jacobian or \
+                    since_build >= self.stale_max_it or \
+                    self._stale(norms, since_build, tolerance):
                 self.ksp.setOperators(s.assemble_jacobian(x))
                 self.jacobian_builds += 1
                 self._have_jacobian, self._rebuild, since_build = True, False, 0
+                self._k_solves, self._k_iterations = 1, 0
                 # b = K^-1 G with K: kept with it (one back-substitution an iteration)
                 self._assemble_load(self._G, Gv)
                 self.ksp.solve(Gv, b)
+            elif it == 0:
+                self._k_solves += 1
             since_build += 1
+            self._k_iterations += 1
             self.ksp.solve(R, a)
             self._assemble_load(self._g, gv)
             denominator = gv.dot(b) + dV_0D
@@ -204,6 +230,31 @@ class VolumeConstrainedSolve:
             x.axpy(-alpha, y)
             p += alpha * dp
         return False, self.max_it, p, None
+
+    def _stale(self, norms, since_build: int, tolerance: float) -> bool:
+        """Rebuild the kept K now? When its contraction over the last two iterations (from its
+        second iterate: the first pressure update may raise the residual) is weaker than
+        stale_rate per iteration; or, for a K kept from an earlier solve, when this solve's
+        iterations with it, those taken and those its contraction rate predicts to the
+        tolerance, exceed its average cost per solve so far, factorisation included (in
+        iterations): the renewal rule 'replace when the marginal cost exceeds the average'."""
+        projected = since_build
+        if since_build >= 3:
+            rate = np.sqrt(norms[-1] / norms[-3])
+            if rate > self.stale_rate:
+                return True
+            if norms[-1] > tolerance and rate > 0.0:
+                projected += np.log(tolerance / norms[-1]) / np.log(rate)
+        average = (self.factorisation_cost + self._k_iterations) / max(self._k_solves, 1)
+        return self._k_solves > 1 and projected > average
+
+
+def factorisation_cost_model(unknowns: int) -> float:
+    """An LU factorisation of the P1/P2 tangent in units of one modified-Newton iteration
+    (a residual and a back-substitution): 0.45 sqrt(unknowns), fitted to MUMPS on the LV
+    (2 ranks: 27 at 6.4k unknowns, 40 at 13.8k, 70 at 32k, 97 at 46k; benchmarks/RESULTS.md,
+    LV beat cost). A model, not a timing, so that the run is deterministic."""
+    return 0.45 * float(np.sqrt(unknowns))
 
 
 def _ramped(target: VolumeTarget, V_start: float, fraction: float) -> VolumeTarget:
