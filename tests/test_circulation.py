@@ -277,6 +277,30 @@ def test_the_factorisation_cost_sets_how_long_a_kept_jacobian_lives():
     assert results[0.0][2] < results[1e6][2]        # ... for fewer iterations
 
 
+@pytest.mark.parametrize("formulation", ["p1", "p2"])
+def test_a_symmetric_tangent_is_factorised_by_cholesky_with_the_lu_answer(formulation):
+    """Guccione + penalty + the follower pressure on the LV closed by a fixed base: K is
+    symmetric, so the bordered Newton factorises it by LDL^T (half the work of LU); the
+    pressures and iteration counts are LU's."""
+    results = {}
+    for symmetric in (True, False):
+        solver, Ta, cavity = lv_mechanics(formulation)
+        solver.pressures[0].value = 1.0
+        solver.solve()
+        V = cavity()
+        constrained = VolumeConstrainedSolve(solver, cavity, 0, reuse_jacobian=True,
+                                             symmetric_factorisation=symmetric)
+        out = []
+        for T in (2.0, 6.0):
+            Ta.x.array[:] = T
+            info = constrained.solve(lambda p: (V, 0.0))
+            out.append((info.pressure, info.iterations))
+        results[symmetric] = (np.array(out), constrained.factorisation)
+    assert results[True][1] == "cholesky" and results[False][1] == "lu"
+    np.testing.assert_allclose(results[True][0][:, 0], results[False][0][:, 0], rtol=1e-11)
+    assert np.array_equal(results[True][0][:, 1], results[False][0][:, 1])
+
+
 def test_constrained_solve_refuses_bad_rebuild_settings():
     solver, _, cavity = lv_mechanics("p1")
     for kwargs, match in (({"stale_rate": 1.0}, "stale_rate must lie in"),

@@ -89,12 +89,13 @@ class VolumeConstrainedSolve:
 
     volume_rtol: |V - V_0D| <= volume_rtol * V; rtol, atol, max_it: the solver's SNES ones;
     reuse_jacobian: modified Newton (module docstring), by default the solver's; stale_rate,
-    stale_max_it, factorisation_cost: when a kept K is rebuilt (module docstring)."""
+    stale_max_it, factorisation_cost: when a kept K is rebuilt (module docstring);
+    symmetric_factorisation: with a direct solver, factorise a symmetric K by LDL^T."""
 
     def __init__(self, solver: MechanicsSolver, cavity, load: int = 0,
                  volume_rtol: float = 1e-10, reuse_jacobian: bool | None = None,
                  stale_max_it: int = 20, stale_rate: float = 0.9,
-                 factorisation_cost: float | None = None):
+                 factorisation_cost: float | None = None, symmetric_factorisation: bool = True):
         if not 0 <= load < len(solver.pressures):
             raise ValueError(f"VolumeConstrainedSolve: the solver has no load {load}")
         if not volume_rtol > 0:
@@ -106,6 +107,10 @@ class VolumeConstrainedSolve:
         self._x, self._R, self._Gv, self._gv, self._a, self._b, self._y = (
             solver.create_vector() for _ in range(7))
         self.ksp = solver.snes.getKSP()
+        # for a symmetric K (None: not a direct solve, or not wanted)
+        self._cholesky = _cholesky_twin(self.ksp) if symmetric_factorisation else None
+        self._factors = self.ksp                    # the KSP that holds the kept K
+        self.factorisation = None                   # of the kept K: "cholesky" or "lu"
         rtol, atol, _, max_it = solver.snes.getTolerances()
         self.rtol, self.atol, self.max_it = rtol, atol, max_it
         self.jacobian_builds = 0
@@ -206,18 +211,18 @@ class VolumeConstrainedSolve:
             if self._full_newton or self._rebuild or not self._have_jacobian or \
                     since_build >= self.stale_max_it or \
                     self._stale(norms, since_build, tolerance):
-                self.ksp.setOperators(s.assemble_jacobian(x))
+                self._factors = self._factorise(s.assemble_jacobian(x))
                 self.jacobian_builds += 1
                 self._have_jacobian, self._rebuild, since_build = True, False, 0
                 self._k_solves, self._k_iterations = 1, 0
                 # b = K^-1 G with K: kept with it (one back-substitution an iteration)
                 self._assemble_load(self._G, Gv)
-                self.ksp.solve(Gv, b)
+                self._factors.solve(Gv, b)
             elif it == 0:
                 self._k_solves += 1
             since_build += 1
             self._k_iterations += 1
-            self.ksp.solve(R, a)
+            self._factors.solve(R, a)
             self._assemble_load(self._g, gv)
             denominator = gv.dot(b) + dV_0D
             if not (np.isfinite(denominator) and denominator != 0.0):
@@ -230,6 +235,19 @@ class VolumeConstrainedSolve:
             x.axpy(-alpha, y)
             p += alpha * dp
         return False, self.max_it, p, None
+
+    def _factorise(self, K: PETSc.Mat):
+        """The KSP that solves with K: with a direct solver, LDL^T (MUMPS, half the work of
+        LU) when K is symmetric to round-off -- the LV's is: Guccione + penalty + the
+        follower pressure on a cavity closed by a fixed base -- otherwise the SNES's own."""
+        if self._cholesky is not None and \
+                K.isSymmetric(1e-12 * K.norm(PETSc.NormType.INFINITY)):
+            K.setOption(PETSc.Mat.Option.SYMMETRIC, True)
+            ksp, self.factorisation = self._cholesky, "cholesky"
+        else:
+            ksp, self.factorisation = self.ksp, self.ksp.getPC().getType()
+        ksp.setOperators(K)
+        return ksp
 
     def _stale(self, norms, since_build: int, tolerance: float) -> bool:
         """Rebuild the kept K now? When its contraction over the last two iterations (from its
@@ -247,6 +265,19 @@ class VolumeConstrainedSolve:
                 projected += np.log(tolerance / norms[-1]) / np.log(rate)
         average = (self.factorisation_cost + self._k_iterations) / max(self._k_solves, 1)
         return self._k_solves > 1 and projected > average
+
+
+def _cholesky_twin(ksp: PETSc.KSP) -> PETSc.KSP | None:
+    """A preonly KSP with the same direct solver package as `ksp` factorising by Cholesky
+    (LDL^T), or None when `ksp` is not a direct LU solve."""
+    pc = ksp.getPC()
+    if ksp.getType() != "preonly" or pc.getType() != "lu":
+        return None
+    twin = PETSc.KSP().create(ksp.getComm())
+    twin.setType("preonly")
+    twin.getPC().setType("cholesky")
+    twin.getPC().setFactorSolverType(pc.getFactorSolverType())
+    return twin
 
 
 def factorisation_cost_model(unknowns: int) -> float:
