@@ -226,6 +226,21 @@ def test_isovolumic_contraction_holds_the_volume_to_the_solver_tolerance():
     assert pressures[-1] > 10.0       # 40 kPa of fibre tension: isovolumic pressure > 10 kPa
 
 
+def isovolumic_ramp(formulation, tensions, **kwargs):
+    """Inflate the LV to 1 kPa, then raise T_A through `tensions` with V held: the infos of
+    the constrained solves and the VolumeConstrainedSolve (kwargs: its settings)."""
+    solver, Ta, cavity = lv_mechanics(formulation)
+    solver.pressures[0].value = 1.0
+    solver.solve()
+    V = cavity()
+    constrained = VolumeConstrainedSolve(solver, cavity, 0, **kwargs)
+    infos = []
+    for T in tensions:
+        Ta.x.array[:] = T
+        infos.append(constrained.solve(lambda p: (V, 0.0)))
+    return infos, constrained
+
+
 def test_modified_newton_gives_the_full_newton_answer_with_fewer_jacobians():
     """reuse_jacobian (kept K and LU factors) in the bordered Newton: the same pressures as
     full Newton to the tolerances over a tension ramp, with fewer Jacobian builds; a stricter
@@ -234,21 +249,13 @@ def test_modified_newton_gives_the_full_newton_answer_with_fewer_jacobians():
     results = {}
     for name, reuse, rate in (("full", False, 0.5), ("kept", True, 0.5),
                               ("strict", True, 0.05)):
-        solver, Ta, cavity = lv_mechanics("p1")
-        solver.pressures[0].value = 1.0
-        solver.solve()
-        V = cavity()
-        constrained = VolumeConstrainedSolve(solver, cavity, 0, reuse_jacobian=reuse,
-                                             stale_rate=rate)
-        pressures = []
-        for T in np.linspace(1.0, 8.0, 8):
-            Ta.x.array[:] = T
-            pressures.append(constrained.solve(lambda p: (V, 0.0)).pressure)
-        results[name] = (np.array(pressures), constrained.jacobian_builds)
+        infos, constrained = isovolumic_ramp("p1", np.linspace(1.0, 8.0, 8),
+                                             reuse_jacobian=reuse, stale_rate=rate)
+        results[name] = (np.array([i.pressure for i in infos]), constrained.jacobian_builds)
     for name in ("kept", "strict"):
         np.testing.assert_allclose(results[name][0], results["full"][0], rtol=1e-8)
     assert results["kept"][1] <= 0.6 * results["full"][1]
-    assert results["kept"][1] < results["strict"][1] < results["full"][1]   # measured 4, 9, 32
+    assert results["kept"][1] < results["strict"][1] < results["full"][1]   # measured 8, 9, 32
 
 
 def test_the_factorisation_cost_sets_how_long_a_kept_jacobian_lives():
@@ -259,22 +266,13 @@ def test_the_factorisation_cost_sets_how_long_a_kept_jacobian_lives():
     dear ones keep it to the stagnation guard; the pressures agree to the tolerances."""
     results = {}
     for cost in (0.0, 1e6):
-        solver, Ta, cavity = lv_mechanics("p1")
-        solver.pressures[0].value = 1.0
-        solver.solve()
-        V = cavity()
-        constrained = VolumeConstrainedSolve(solver, cavity, 0, reuse_jacobian=True,
-                                             factorisation_cost=cost)
-        pressures, iterations = [], 0
-        for T in np.linspace(1.0, 8.0, 8):
-            Ta.x.array[:] = T
-            info = constrained.solve(lambda p: (V, 0.0))
-            pressures.append(info.pressure)
-            iterations += info.iterations
-        results[cost] = (np.array(pressures), constrained.jacobian_builds, iterations)
+        infos, constrained = isovolumic_ramp("p1", np.linspace(1.0, 8.0, 8),
+                                             reuse_jacobian=True, factorisation_cost=cost)
+        results[cost] = (np.array([i.pressure for i in infos]), constrained.jacobian_builds,
+                         sum(i.iterations for i in infos))
     np.testing.assert_allclose(results[0.0][0], results[1e6][0], rtol=1e-8)
-    assert results[0.0][1] > results[1e6][1]        # more factorisations ...
-    assert results[0.0][2] < results[1e6][2]        # ... for fewer iterations
+    assert results[0.0][1] > results[1e6][1]        # more factorisations (measured 8 vs 4)
+    assert results[0.0][2] < results[1e6][2]        # for fewer iterations (58 vs 139)
 
 
 @pytest.mark.parametrize("formulation", ["p1", "p2"])
@@ -284,18 +282,10 @@ def test_a_symmetric_tangent_is_factorised_by_cholesky_with_the_lu_answer(formul
     pressures and iteration counts are LU's."""
     results = {}
     for symmetric in (True, False):
-        solver, Ta, cavity = lv_mechanics(formulation)
-        solver.pressures[0].value = 1.0
-        solver.solve()
-        V = cavity()
-        constrained = VolumeConstrainedSolve(solver, cavity, 0, reuse_jacobian=True,
+        infos, constrained = isovolumic_ramp(formulation, (2.0, 6.0), reuse_jacobian=True,
                                              symmetric_factorisation=symmetric)
-        out = []
-        for T in (2.0, 6.0):
-            Ta.x.array[:] = T
-            info = constrained.solve(lambda p: (V, 0.0))
-            out.append((info.pressure, info.iterations))
-        results[symmetric] = (np.array(out), constrained.factorisation)
+        results[symmetric] = (np.array([(i.pressure, i.iterations) for i in infos]),
+                              constrained.factorisation)
     assert results[True][1] == "cholesky" and results[False][1] == "lu"
     np.testing.assert_allclose(results[True][0][:, 0], results[False][0][:, 0], rtol=1e-11)
     assert np.array_equal(results[True][0][:, 1], results[False][0][:, 1])
