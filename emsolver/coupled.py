@@ -190,8 +190,7 @@ class CoupledSolver:
                 else:   # the cavity pressure is the unknown: V(u) = V_0D(p)
                     info = m.circulation.step(k * dt, t=t + dt, step=self.n + 1)
                 tel.count("newton_its", info.iterations)
-                if hasattr(info, "jacobian_builds"):
-                    tel.count("jacobian_builds", info.jacobian_builds)
+                tel.count("jacobian_builds", info.jacobian_builds)
                 if self.implicit is not None:
                     self.implicit.accept(self.mechanics.u)
             with tel.phase("transfer"):

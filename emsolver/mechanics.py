@@ -183,6 +183,7 @@ class SolveInfo:
     reason_name: str
     substeps: int              # 1 when the full load converged at once
     residuals: tuple           # residual norms of the last Newton solve
+    jacobian_builds: int = 0   # Jacobians assembled (and so factorised) in this solve
 
 
 def _reason_name(reason):
@@ -681,7 +682,7 @@ class MechanicsSolver:
         t, step: only used to name the failure in `MechanicsDivergence`."""
         self.begin_loads()
         w = self._w   # the unknown: u itself, or (u, p) when mixed
-        iterations = 0
+        iterations, builds = 0, self.jacobian_builds
         for halving in range(self.max_halvings + 1):
             n = 2 ** halving
             w.x.array[:] = self._u_last.x.array
@@ -699,7 +700,8 @@ class MechanicsSolver:
                 self.accept_loads()
                 fnorms, _ = self.snes.getConvergenceHistory()
                 return SolveInfo(iterations, reason, _reason_name(reason), n,
-                                 tuple(float(f) for f in fnorms))
+                                 tuple(float(f) for f in fnorms),
+                                 self.jacobian_builds - builds)
         self.restart_loads()
         self._s.value = 1.0
         raise MechanicsDivergence(

@@ -110,7 +110,6 @@ class VolumeConstrainedSolve:
         # for a symmetric K (None: not a direct solve, or not wanted)
         self._cholesky = _cholesky_twin(self.ksp) if symmetric_factorisation else None
         self._factors = self.ksp                    # the KSP that holds the kept K
-        self.factorisation = None                   # of the kept K: "cholesky" or "lu"
         rtol, atol, _, max_it = solver.snes.getTolerances()
         self.rtol, self.atol, self.max_it = rtol, atol, max_it
         self.jacobian_builds = 0
@@ -240,14 +239,24 @@ class VolumeConstrainedSolve:
         """The KSP that solves with K: with a direct solver, LDL^T (MUMPS, half the work of
         LU) when K is symmetric to round-off -- the LV's is: Guccione + penalty + the
         follower pressure on a cavity closed by a fixed base -- otherwise the SNES's own."""
+        # tested at every build: a follower pressure's asymmetry vanishes at p = 0, so the
+        # first (unloaded) tangent does not tell
         if self._cholesky is not None and \
                 K.isSymmetric(1e-12 * K.norm(PETSc.NormType.INFINITY)):
             K.setOption(PETSc.Mat.Option.SYMMETRIC, True)
-            ksp, self.factorisation = self._cholesky, "cholesky"
+            ksp = self._cholesky
         else:
-            ksp, self.factorisation = self.ksp, self.ksp.getPC().getType()
+            ksp = self.ksp
         ksp.setOperators(K)
         return ksp
+
+    @property
+    def factorisation(self) -> str | None:
+        """How the kept K is factorised: "cholesky", the SNES PC's type (e.g. "lu"), or None
+        before the first build."""
+        if not self._have_jacobian:
+            return None
+        return "cholesky" if self._factors is self._cholesky else self.ksp.getPC().getType()
 
     def _stale(self, norms, since_build: int, tolerance: float) -> bool:
         """Rebuild the kept K now? When its contraction over the last two iterations (from its
@@ -263,8 +272,9 @@ class VolumeConstrainedSolve:
                 return True
             if norms[-1] > tolerance and rate > 0.0:
                 projected += np.log(tolerance / norms[-1]) / np.log(rate)
-        average = (self.factorisation_cost + self._k_iterations) / max(self._k_solves, 1)
-        return self._k_solves > 1 and projected > average
+        if self._k_solves <= 1:   # built in this solve: only the stagnation guard applies
+            return False
+        return projected > (self.factorisation_cost + self._k_iterations) / self._k_solves
 
 
 def _cholesky_twin(ksp: PETSc.KSP) -> PETSc.KSP | None:
@@ -284,7 +294,9 @@ def factorisation_cost_model(unknowns: int) -> float:
     """An LU factorisation of the P1/P2 tangent in units of one modified-Newton iteration
     (a residual and a back-substitution): 0.45 sqrt(unknowns), fitted to MUMPS on the LV
     (2 ranks: 27 at 6.4k unknowns, 40 at 13.8k, 70 at 32k, 97 at 46k; benchmarks/RESULTS.md,
-    LV beat cost). A model, not a timing, so that the run is deterministic."""
+    LV beat cost). A model, not a timing, so that the run is deterministic. For a symmetric
+    K factorised by LDL^T (`_factorise`) the true ratio is about half (~40 at 32k: 1.9 s against
+    10.5 + 39 ms), so there the model keeps K longer than the optimum; the answer is the same."""
     return 0.45 * float(np.sqrt(unknowns))
 
 
