@@ -340,7 +340,8 @@ def build_circulation(cfg: RunConfig, solver: MechanicsSolver, cavity, cavity_lo
     solver.hold_pressure(cavity_load, 0.0)
     loop = ClosedLoopWindkessel(params, V_lv=cavity(), p_ar=c.p_ar, p_ven=c.p_ven)
     return CirculationCoupling(VolumeConstrainedSolve(solver, cavity, cavity_load,
-                                                      volume_rtol=c.volume_rtol), loop)
+                                                      volume_rtol=c.volume_rtol,
+                                                      krylov=c.newton_krylov), loop)
 
 
 def identity(cfg: RunConfig, comm: MPI.Comm | None = None) -> dict:

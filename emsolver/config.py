@@ -330,6 +330,12 @@ class CirculationConfig:
                            "end-diastolic pressure of ~1-1.5 kPa", lo=0.0)
     volume_rtol: float = _f(1e-10, "|V(u) - V_0D(p)| <= volume_rtol V: the constraint's Newton "
                                    "tolerance", lo=0.0, lo_open=True, hi=1e-3)
+    newton_krylov: bool = _f(True, "where the kept tangent's factors stop contracting (the "
+                                   "active phases), continue by GMRES on the current tangent "
+                                   "preconditioned by them instead of refactorising (emsolver/"
+                                   "circulation/bordered_krylov.py): the same answer to the "
+                                   "tolerances; the first 200 ms of a 1.25 mm LV beat 1.45x "
+                                   "faster, 97 -> 37 factorisations (benchmarks/RESULTS.md)")
 
 
 @dataclass(frozen=True)

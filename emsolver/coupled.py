@@ -191,6 +191,7 @@ class CoupledSolver:
                     info = m.circulation.step(k * dt, t=t + dt, step=self.n + 1)
                 tel.count("newton_its", info.iterations)
                 tel.count("jacobian_builds", info.jacobian_builds)
+                tel.count("krylov_its", info.krylov_iterations)
                 if self.implicit is not None:
                     self.implicit.accept(self.mechanics.u)
             with tel.phase("transfer"):

@@ -184,6 +184,7 @@ class SolveInfo:
     substeps: int              # 1 when the full load converged at once
     residuals: tuple           # residual norms of the last Newton solve
     jacobian_builds: int = 0   # Jacobians assembled (and so factorised) in this solve
+    krylov_iterations: int = 0  # GMRES iterations of a Newton-Krylov (none here)
 
 
 def _reason_name(reason):
@@ -725,11 +726,17 @@ class MechanicsSolver:
         the Newton update is x - K^-1 b). Sets the unknown (and u, p) to x."""
         self._assemble_residual(None, x, b)
 
-    def assemble_jacobian(self, x: PETSc.Vec) -> PETSc.Mat:
-        """K = dR/dx at x (Dirichlet rows identity), in the matrix the SNES's KSP factors."""
+    def assemble_jacobian(self, x: PETSc.Vec, A: PETSc.Mat | None = None) -> PETSc.Mat:
+        """K = dR/dx at x (Dirichlet rows identity), in the matrix the SNES's KSP factors or
+        in A (from `create_matrix`)."""
         self._jac_mode = "every"
-        self._assemble_jacobian(None, x, self._A, self._A)
-        return self._A
+        A = self._A if A is None else A
+        self._assemble_jacobian(None, x, A, A)
+        return A
+
+    def create_matrix(self) -> PETSc.Mat:
+        """A matrix of K's layout and sparsity, apart from the SNES's."""
+        return self._A.duplicate()
 
     def create_vector(self) -> PETSc.Vec:
         """A vector of the unknown's layout (ghosted)."""

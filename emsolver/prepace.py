@@ -10,7 +10,15 @@ import numpy as np
 from .coupled import CAI, CoupledSolver
 from .ionic.tt06 import TT06
 
-__all__ = ["prepace_cells"]
+__all__ = ["prepace_cells", "KO_QUANTUM", "F_ATP_QUANTUM"]
+
+# A smooth zone border gives every node its own Ko and f_ATP: 2180 distinct cells of 15353 at
+# 1.25 mm, whose pacing was the cost of the LV's start (~1 min). Cells within half a quantum
+# share one pacing (406 distinct): 0.01 mM moves the resting potential by ~0.02 mV (dE_K/dKo =
+# 26.7 mV / Ko at 12 mM), 1e-5 of f_ATP the APD by ~0.2 % (0.3 % open halves it: Ferrero et al.
+# 1996). Only the initial state is shared: each cell keeps its own Ko and f_ATP for t >= 0.
+KO_QUANTUM = 0.02         # mM
+F_ATP_QUANTUM = 2e-5      # fraction of K_ATP channels open
 
 
 def prepace_cells(solver: CoupledSolver, beats: int, bcl: float = 1000.0,
@@ -19,19 +27,34 @@ def prepace_cells(solver: CoupledSolver, beats: int, bcl: float = 1000.0,
     own [K+]o / f_ATP / cell type (CellML stimulus -52 uA/uF, 1 ms) and start the tissue from
     the end of the last diastole: the cell states, v and the active model's diastolic state.
     An inexcitable Ko 20 mM cell just rests at about -51 mV. Points with the same parameters
-    share one integration."""
+    share one integration (to KO_QUANTUM and F_ATP_QUANTUM)."""
     cell = solver.cell
-    if beats <= 0 or cell.num_points == 0:
+    if beats <= 0:
         return
-    key = np.column_stack([np.round(cell.Ko, 10), np.round(cell.f_atp, 12), cell.cell_type])
-    uniq, inverse = np.unique(key, axis=0, return_inverse=True)
-    single = TT06(len(uniq), params=cell.params, cell_type=uniq[:, 2].astype(np.int8),
-                  Ko=uniq[:, 0], f_atp=uniq[:, 1], sac=False)
-    nsteps = int(round(beats * bcl / dt))
-    single.pace(dt, nsteps, bcl=bcl)
-    cell.states[:] = single.states[:, inverse.ravel()]
+    key = np.column_stack([_quantise(cell.Ko, KO_QUANTUM), _quantise(cell.f_atp, F_ATP_QUANTUM),
+                           cell.cell_type])
+    # the distinct cells of all ranks, each paced once, by one rank (the ranks of a zone's
+    # border hold the same levels)
+    comm = solver.comm
+    levels = np.unique(np.vstack(comm.allgather(np.unique(key, axis=0))), axis=0)
+    mine = levels[comm.rank::comm.size]
+    states = np.empty((cell.states.shape[0], 0))
+    if len(mine):
+        single = TT06(len(mine), params=cell.params, cell_type=mine[:, 2].astype(np.int8),
+                      Ko=mine[:, 0], f_atp=mine[:, 1], sac=False)
+        single.pace(dt, int(round(beats * bcl / dt)), bcl=bcl)
+        states = single.states
+    paced = np.empty((cell.states.shape[0], len(levels)))
+    for r, part in enumerate(comm.allgather(states)):
+        paced[:, r::comm.size] = part
+    row = {tuple(level): i for i, level in enumerate(levels)}
+    cell.states[:] = paced[:, np.array([row[tuple(k)] for k in key], dtype=int)]
     solver.electrics.set_potential_from_cell_model()
     # Diastolic troponin/cross-bridge state for the resting Ca_i (isometric, lambda = 1).
     ones, zeros = np.ones(cell.num_points), np.zeros(cell.num_points)
     for _ in range(200):
         solver.active.step(10.0, cell.states[CAI], ones, zeros)
+
+
+def _quantise(values: np.ndarray, quantum: float) -> np.ndarray:
+    return np.round(np.asarray(values, float) / quantum) * quantum

@@ -226,10 +226,10 @@ def test_isovolumic_contraction_holds_the_volume_to_the_solver_tolerance():
     assert pressures[-1] > 10.0       # 40 kPa of fibre tension: isovolumic pressure > 10 kPa
 
 
-def isovolumic_ramp(formulation, tensions, **kwargs):
+def isovolumic_ramp(formulation, tensions, comm=COMM, **kwargs):
     """Inflate the LV to 1 kPa, then raise T_A through `tensions` with V held: the infos of
     the constrained solves and the VolumeConstrainedSolve (kwargs: its settings)."""
-    solver, Ta, cavity = lv_mechanics(formulation)
+    solver, Ta, cavity = lv_mechanics(formulation, comm=comm)
     solver.pressures[0].value = 1.0
     solver.solve()
     V = cavity()
@@ -245,12 +245,14 @@ def test_modified_newton_gives_the_full_newton_answer_with_fewer_jacobians():
     """reuse_jacobian (kept K and LU factors) in the bordered Newton: the same pressures as
     full Newton to the tolerances over a tension ramp, with fewer Jacobian builds; a stricter
     stale_rate (rebuild unless the kept K contracts the residual 20x an iteration) builds
-    more often, with the same answer."""
+    more often, with the same answer. (Without Newton-Krylov, which would take over where
+    the kept K is stale.)"""
     results = {}
     for name, reuse, rate in (("full", False, 0.5), ("kept", True, 0.5),
                               ("strict", True, 0.05)):
         infos, constrained = isovolumic_ramp("p1", np.linspace(1.0, 8.0, 8),
-                                             reuse_jacobian=reuse, stale_rate=rate)
+                                             reuse_jacobian=reuse, stale_rate=rate,
+                                             krylov=False)
         results[name] = (np.array([i.pressure for i in infos]), constrained.jacobian_builds)
     for name in ("kept", "strict"):
         np.testing.assert_allclose(results[name][0], results["full"][0], rtol=1e-8)
@@ -263,11 +265,13 @@ def test_the_factorisation_cost_sets_how_long_a_kept_jacobian_lives():
     earlier solve is rebuilt once this solve's iterations, taken and predicted, exceed its
     average cost per solve with the factorisation counted as `factorisation_cost`
     iterations. Free factorisations rebuild K as soon as a solve costs more than average,
-    dear ones keep it to the stagnation guard; the pressures agree to the tolerances."""
+    dear ones keep it to the stagnation guard; the pressures agree to the tolerances. (The
+    rule without Newton-Krylov, as for an iterative linear solver.)"""
     results = {}
     for cost in (0.0, 1e6):
         infos, constrained = isovolumic_ramp("p1", np.linspace(1.0, 8.0, 8),
-                                             reuse_jacobian=True, factorisation_cost=cost)
+                                             reuse_jacobian=True, factorisation_cost=cost,
+                                             krylov=False)
         results[cost] = (np.array([i.pressure for i in infos]), constrained.jacobian_builds,
                          sum(i.iterations for i in infos))
     np.testing.assert_allclose(results[0.0][0], results[1e6][0], rtol=1e-8)
@@ -291,12 +295,50 @@ def test_a_symmetric_tangent_is_factorised_by_cholesky_with_the_lu_answer(formul
     assert np.array_equal(results[True][0][:, 1], results[False][0][:, 1])
 
 
+STEEP = np.linspace(2.0, 40.0, 6)   # kPa of T_A in steps the kept K does not contract well
+
+
+@pytest.mark.parametrize("formulation", ["p1", "p2"])
+def test_newton_krylov_gives_the_direct_answer_with_fewer_factorisations(formulation):
+    """Newton-Krylov preconditioned by the kept factors (bordered_krylov.py) where the chord
+    stalls: over a steep tension ramp the pressures are the factorising Newton's to the
+    tolerances, with GMRES iterations in place of factorisations."""
+    results = {}
+    for krylov in (True, False):
+        infos, constrained = isovolumic_ramp(formulation, STEEP, reuse_jacobian=True,
+                                             krylov=krylov)
+        results[krylov] = (np.array([i.pressure for i in infos]), constrained.jacobian_builds,
+                           constrained.krylov_iterations)
+    np.testing.assert_allclose(results[True][0], results[False][0], rtol=1e-8)
+    assert results[True][2] > 0 and results[False][2] == 0
+    assert results[True][1] < results[False][1]
+
+
+def test_the_difference_action_follows_the_assembled_tangent():
+    """The tangent's action in GMRES by a difference of residuals (the default) against the
+    assembled K: the same pressures, and GMRES needs the same iterations (to one) each time,
+    so the difference is the tangent to GMRES's tolerance."""
+    results = {}
+    for matrix in ("difference", "assembled"):
+        infos, constrained = isovolumic_ramp("p2", STEEP, reuse_jacobian=True,
+                                             krylov_matrix=matrix)
+        results[matrix] = (np.array([i.pressure for i in infos]), constrained.krylov_iterations,
+                           constrained.jacobian_builds)
+    np.testing.assert_allclose(results["difference"][0], results["assembled"][0], rtol=1e-8)
+    assert results["assembled"][1] > 0
+    assert abs(results["difference"][1] - results["assembled"][1]) <= len(STEEP)
+    assert results["difference"][2] == results["assembled"][2]
+
+
 def test_constrained_solve_refuses_bad_rebuild_settings():
     solver, _, cavity = lv_mechanics("p1")
     for kwargs, match in (({"stale_rate": 1.0}, "stale_rate must lie in"),
                           ({"stale_rate": 0.0}, "stale_rate must lie in"),
                           ({"factorisation_cost": -1.0}, "factorisation_cost must be >= 0"),
-                          ({"stale_max_it": 0}, "stale_max_it must be an integer")):
+                          ({"stale_max_it": 0}, "stale_max_it must be an integer"),
+                          ({"krylov_rtol": 1.0}, "krylov_rtol must lie in"),
+                          ({"krylov_max_it": 0}, "krylov_max_it must be an integer"),
+                          ({"krylov_matrix": "jfnk"}, "krylov_matrix must be")):
         with pytest.raises(ValueError, match=match):
             VolumeConstrainedSolve(solver, cavity, 0, **kwargs)
 
@@ -361,6 +403,17 @@ def test_two_ranks_equal_one_rank(formulation):
         info = VolumeConstrainedSolve(solver, cavity, 0).solve(lambda p: (V, 0.0))
         out.append((V, info.pressure, cavity()))
     assert out[0] == pytest.approx(out[1], rel=1e-8)
+
+
+def test_newton_krylov_on_two_ranks_equals_one_rank():
+    """The bordered GMRES partitioned (the pressure update on the last rank) gives the
+    pressures of the same mesh on one rank."""
+    out = []
+    for comm in (COMM, MPI.COMM_SELF):
+        infos, constrained = isovolumic_ramp("p2", STEEP, comm=comm, reuse_jacobian=True)
+        out.append(np.array([i.pressure for i in infos]))
+        assert constrained.krylov_iterations > 0
+    np.testing.assert_allclose(out[0], out[1], rtol=1e-8)
 
 
 # ---------------------------------------------------------------------------- config

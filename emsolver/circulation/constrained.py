@@ -38,18 +38,28 @@ With the solver's `reuse_jacobian` (modified Newton) K and its LU factors are ke
 iterations and steps: an iteration then costs a residual and one back-substitution. On the
 P2 LV a factorisation costs as much as 27-100 such iterations (MUMPS, 2 ranks: 143 ms vs 2.5 ms
 residual + 2.8 ms back-substitution at 6.4k unknowns; 2.9 s vs 10.5 + 29 ms at 32k), so K is
-renewed by a cost rule (`_stale`): a K kept from an earlier solve is rebuilt once this
-solve's iterations with it -- those taken plus those its contraction rate predicts to the
-tolerance -- exceed its average cost per solve so far, the factorisation counted as
-`factorisation_cost` iterations (by default `factorisation_cost_model`, a fit of the
-measured ratio, so that runs are deterministic). This is the renewal rule 'replace when the
-marginal cost exceeds the average'. K is also rebuilt when the contraction over the last
-two iterations is weaker than `stale_rate` per iteration (two, because the pressure update
-alternates large and small reductions) or after `stale_max_it` iterations with it; the
-solve continues from the current iterate. A failed try (a kept K far from the new tangent
-can diverge in the isovolumic contraction) is repeated once with K fresh at its start, then
-with full Newton, then in sub-steps. Convergence is tested on the true residual and
-constraint, so the answer is the same to the tolerances.
+renewed by a cost rule, the renewal rule 'replace when the marginal cost exceeds the
+average': the factorisation counts as `factorisation_cost` back-substitutions (by default
+`factorisation_cost_model`, a fit of the measured ratio, so that runs are deterministic), and
+a kept K is renewed once a solve with it costs more than its average per solve so far.
+
+In the active phases the tangent moves within a millisecond (the velocity-dependent Land
+tension stiffens the fibres by ~100 T_A per unit stretch rate, active_stress.py), and the
+chord iteration with a K from the last step contracts by only ~0.6 an iteration. Where the
+chord's contraction over its last two iterations predicts more iterations to the tolerance
+than a Newton-Krylov solve has been costing, the solve continues from the current iterate by
+Newton-Krylov: GMRES on the current tangent preconditioned by the kept factors
+(bordered_krylov.py), a GMRES iteration costing a residual and a back-substitution. When GMRES
+needs more than krylov_max_it iterations K is factorised afresh; when a solve cost more than
+the kept factors' average, the next one starts with fresh factors, and a solve that ended with
+Newton-Krylov makes the next start with it. Without a direct solver (no factors to keep) the
+kept K is rebuilt instead: when this solve's chord iterations, taken plus predicted, exceed
+its average cost. K is also rebuilt (or Newton-Krylov begins) when the chord's contraction is
+weaker than `stale_rate` per iteration (over two iterations, because the pressure update
+alternates large and small reductions) or after `stale_max_it` iterations with it. A failed
+try (a kept K far from the new tangent can diverge in the isovolumic contraction) is repeated
+once with K fresh at its start, then with full Newton, then in sub-steps. Convergence is
+tested on the true residual and constraint, so the answer is the same to the tolerances.
 """
 from __future__ import annotations
 
@@ -63,6 +73,7 @@ import dolfinx.fem.petsc
 
 from emsolver.mechanics import MechanicsDivergence, MechanicsSolver
 
+from .bordered_krylov import BorderedKrylov
 from .windkessel import ClosedLoopWindkessel
 
 __all__ = ["ConstrainedInfo", "VolumeConstrainedSolve", "CirculationCoupling",
@@ -81,6 +92,7 @@ class ConstrainedInfo:
     volume_error: float    # V(u) - V_0D(p), mL
     residuals: tuple       # ||R|| of the last sub-step's iterations
     jacobian_builds: int = 0   # K assembled and factorised in this solve
+    krylov_iterations: int = 0  # GMRES iterations of its Newton-Krylov steps
 
 
 class VolumeConstrainedSolve:
@@ -90,12 +102,19 @@ class VolumeConstrainedSolve:
     volume_rtol: |V - V_0D| <= volume_rtol * V; rtol, atol, max_it: the solver's SNES ones;
     reuse_jacobian: modified Newton (module docstring), by default the solver's; stale_rate,
     stale_max_it, factorisation_cost: when a kept K is rebuilt (module docstring);
-    symmetric_factorisation: with a direct solver, factorise a symmetric K by LDL^T."""
+    symmetric_factorisation: with a direct solver, factorise a symmetric K by LDL^T;
+    krylov: Newton-Krylov preconditioned by the kept factors where they no longer contract
+    well (a direct solver only; bordered_krylov.py), with GMRES's relative tolerance
+    krylov_rtol and iteration limit krylov_max_it, and the tangent's action by a difference of
+    residuals (krylov_matrix "difference", one residual a GMRES iteration) or by the assembled
+    K ("assembled", for the tests)."""
 
     def __init__(self, solver: MechanicsSolver, cavity, load: int = 0,
                  volume_rtol: float = 1e-10, reuse_jacobian: bool | None = None,
                  stale_max_it: int = 20, stale_rate: float = 0.9,
-                 factorisation_cost: float | None = None, symmetric_factorisation: bool = True):
+                 factorisation_cost: float | None = None, symmetric_factorisation: bool = True,
+                 krylov: bool = True, krylov_rtol: float = 0.1, krylov_max_it: int = 20,
+                 krylov_matrix: str = "difference"):
         if not 0 <= load < len(solver.pressures):
             raise ValueError(f"VolumeConstrainedSolve: the solver has no load {load}")
         if not volume_rtol > 0:
@@ -110,6 +129,23 @@ class VolumeConstrainedSolve:
         # for a symmetric K (None: not a direct solve, or not wanted)
         self._cholesky = _cholesky_twin(self.ksp) if symmetric_factorisation else None
         self._factors = self.ksp                    # the KSP that holds the kept K
+        # Newton-Krylov on the current tangent with the kept factors (a direct solve only)
+        if not 0 < krylov_rtol < 1:
+            raise ValueError(f"VolumeConstrainedSolve: krylov_rtol must lie in (0, 1), got "
+                             f"{krylov_rtol}")
+        if not (isinstance(krylov_max_it, int) and krylov_max_it >= 1):
+            raise ValueError(f"VolumeConstrainedSolve: krylov_max_it must be an integer >= 1, "
+                             f"got {krylov_max_it!r}")
+        self._krylov = BorderedKrylov(self._x, krylov_rtol, krylov_max_it) \
+            if krylov and _is_direct(self.ksp) else None
+        self._K = solver.create_matrix() if self._krylov is not None else None
+        self._Gx = solver.create_vector()           # G at the current iterate
+        self._xs = solver.create_vector()           # a perturbed iterate
+        if krylov_matrix not in ("difference", "assembled"):
+            raise ValueError(f"VolumeConstrainedSolve: krylov_matrix must be 'difference' or "
+                             f"'assembled', got {krylov_matrix!r}")
+        self.krylov_matrix = krylov_matrix
+        self.krylov_iterations = 0
         rtol, atol, _, max_it = solver.snes.getTolerances()
         self.rtol, self.atol, self.max_it = rtol, atol, max_it
         self.jacobian_builds = 0
@@ -133,6 +169,8 @@ class VolumeConstrainedSolve:
         self._have_jacobian = False   # K (and its factors) of an earlier iterate is in place
         self._rebuild = True          # build K at the next iteration
         self._full_newton = False     # this solve retries with a fresh K every iteration
+        self._krylov_next = False     # start the next solve with Newton-Krylov
+        self._krylov_costs = []       # what the Newton-Krylov solves cost
 
     # ------------------------------------------------------------------------------------
     def solve(self, target: VolumeTarget, t=None, step=None) -> ConstrainedInfo:
@@ -142,10 +180,11 @@ class VolumeConstrainedSolve:
         p_start = float(s.pressures[k].value)
         s.begin_loads()
         V_start = self.cavity()
-        iterations, builds = 0, self.jacobian_builds
+        iterations, builds, gmres = 0, self.jacobian_builds, self.krylov_iterations
         self._full_newton = not self.reuse_jacobian
-        tries = [1] + ([1] if self.reuse_jacobian else []) + \
-            [2 ** h for h in range(1, s.max_halvings + 1)]
+        # retry with a K fresh at the start unless the first try had one
+        refresh = self.reuse_jacobian and self._have_jacobian and not self._rebuild
+        tries = [1] + ([1] if refresh else []) + [2 ** h for h in range(1, s.max_halvings + 1)]
         for i, n in enumerate(tries):
             s.restart_loads()
             p = p_start
@@ -159,9 +198,10 @@ class VolumeConstrainedSolve:
                 s.hold_pressure(k, p)
                 s.accept_loads()
                 return ConstrainedInfo(iterations, n, p, *info,
-                                       jacobian_builds=self.jacobian_builds - builds)
+                                       jacobian_builds=self.jacobian_builds - builds,
+                                       krylov_iterations=self.krylov_iterations - gmres)
             # a failed try: once more with a K fresh at the start, then full Newton
-            if i == 0 and self.reuse_jacobian:
+            if i == 0 and refresh:
                 self._rebuild = True
             else:
                 self._full_newton = True
@@ -173,8 +213,11 @@ class VolumeConstrainedSolve:
             f"{2 ** s.max_halvings} load sub-steps")
 
     def reset_history(self) -> None:
-        """Forget the kept Jacobian (a restart then repeats the uninterrupted run)."""
+        """Forget the kept Jacobian and what Newton-Krylov cost (a restart then repeats the
+        uninterrupted run)."""
         self._rebuild = True
+        self._krylov_next = False
+        self._krylov_costs = []
 
     def _assemble_load(self, form, vec):
         with vec.localForm() as local:
@@ -184,12 +227,18 @@ class VolumeConstrainedSolve:
         self.solver.zero_constrained_rows(vec)
 
     def _newton(self, target: VolumeTarget, p: float):
-        """One sub-step's Newton: (converged, iterations, p, (V, V - V_0D, residuals))."""
+        """One sub-step's Newton: (converged, iterations, p, (V, V - V_0D, residuals)).
+        Each iteration takes one of three steps: with the kept factors (the chord), Newton-
+        Krylov preconditioned by them, or with K factorised afresh (module docstring)."""
         s, k = self.solver, self.load
         x, R, Gv, gv, a, b, y = self._x, self._R, self._Gv, self._gv, self._a, self._b, self._y
         s.unknown.x.petsc_vec.copy(x)
         norms, r_ref = [], 0.0
-        since_build = 0
+        since_build, cost = 0, 0
+        kept = self._have_jacobian and not (self._full_newton or self._rebuild)
+        krylov = kept and self._krylov_next
+        if kept:
+            self._k_solves += 1
         for it in range(self.max_it + 1):
             s.hold_pressure(k, p)
             s.assemble_residual(x, R)          # also sets u (and p) to x
@@ -204,25 +253,42 @@ class VolumeConstrainedSolve:
             tolerance = max(self.atol, self.rtol * r_ref)
             if rnorm <= tolerance and \
                     abs(c) <= self.volume_rtol * abs(V):
+                self._close(cost, krylov)
                 return True, it, p, (V, c, tuple(norms))
             if it == self.max_it:
                 break
-            if self._full_newton or self._rebuild or not self._have_jacobian or \
-                    since_build >= self.stale_max_it or \
-                    self._stale(norms, since_build, tolerance):
+            fresh = self._full_newton or self._rebuild or not self._have_jacobian
+            if not (fresh or krylov) and self._stale(norms, since_build, tolerance):
+                # the kept K no longer contracts well: Newton-Krylov on it, else a fresh K
+                krylov = self._krylov is not None
+                fresh = not krylov
+            self._assemble_load(self._g, gv)
+            if krylov:
+                ok, y_k, dp, its = self._krylov.solve(
+                    self._action(x, p, R), R, c, gv, dV_0D, self._factors, b)
+                s.hold_pressure(k, p)
+                self.krylov_iterations += its
+                self._k_iterations += its + 1
+                cost += its + 1
+                if ok:
+                    y_k.copy(y)
+                    alpha = s.unfolding_step_length(x, y) if s.keep_unfolded else 1.0
+                    x.axpy(-alpha, y)
+                    p += alpha * dp
+                    continue
+                krylov, fresh = False, True    # GMRES too slow: the kept factors are stale
+            if fresh:
                 self._factors = self._factorise(s.assemble_jacobian(x))
                 self.jacobian_builds += 1
                 self._have_jacobian, self._rebuild, since_build = True, False, 0
-                self._k_solves, self._k_iterations = 1, 0
+                self._k_solves, self._k_iterations, cost = 1, 0, 0
                 # b = K^-1 G with K: kept with it (one back-substitution an iteration)
                 self._assemble_load(self._G, Gv)
                 self._factors.solve(Gv, b)
-            elif it == 0:
-                self._k_solves += 1
             since_build += 1
             self._k_iterations += 1
+            cost += 1
             self._factors.solve(R, a)
-            self._assemble_load(self._g, gv)
             denominator = gv.dot(b) + dV_0D
             if not (np.isfinite(denominator) and denominator != 0.0):
                 return False, it, p, None
@@ -234,6 +300,45 @@ class VolumeConstrainedSolve:
             x.axpy(-alpha, y)
             p += alpha * dp
         return False, self.max_it, p, None
+
+    def _close(self, cost: int, krylov: bool) -> None:
+        """After a converged solve that cost `cost` back-substitutions since the last
+        factorisation: with Newton-Krylov available, the next solve renews the factors when
+        this one cost more than their average per solve, factorisation included (the renewal
+        rule), and starts with Newton-Krylov when this one ended with it."""
+        if krylov:
+            self._krylov_costs.append(cost)
+        average = (self.factorisation_cost + self._k_iterations) / self._k_solves
+        if self._krylov is not None and self._k_solves > 1 and cost > average:
+            self._rebuild = True
+        self._krylov_next = krylov
+
+    def _action(self, x, p, R):
+        """(y, q, out) -> out = K y - G q at (x, p), K and G the tangent: assembled, or (by
+        default) a directional difference of the residual R at (x, p), one residual each."""
+        s, k = self.solver, self.load
+        if self.krylov_matrix == "assembled":
+            K = s.assemble_jacobian(x, self._K)
+            self._assemble_load(self._G, self._Gx)
+
+            def assembled(y, q, out):
+                K.mult(y, out)
+                out.axpy(-q, self._Gx)
+            return assembled
+        xs, scale = self._xs, np.sqrt(np.finfo(float).eps) * (1.0 + x.norm())
+
+        def difference(y, q, out):
+            ynorm = y.norm()
+            if ynorm == 0.0:
+                ynorm = 1.0
+            h = scale / ynorm
+            x.copy(xs)
+            xs.axpy(h, y)
+            s.hold_pressure(k, p - h * q)
+            s.assemble_residual(xs, out)
+            out.axpy(-1.0, R)
+            out.scale(1.0 / h)
+        return difference
 
     def _factorise(self, K: PETSc.Mat):
         """The KSP that solves with K: with a direct solver, LDL^T (MUMPS, half the work of
@@ -265,6 +370,8 @@ class VolumeConstrainedSolve:
         iterations with it, those taken and those its contraction rate predicts to the
         tolerance, exceed its average cost per solve so far, factorisation included (in
         iterations): the renewal rule 'replace when the marginal cost exceeds the average'."""
+        if since_build >= self.stale_max_it:
+            return True
         projected = since_build
         if since_build >= 3:
             rate = np.sqrt(norms[-1] / norms[-3])
@@ -272,9 +379,20 @@ class VolumeConstrainedSolve:
                 return True
             if norms[-1] > tolerance and rate > 0.0:
                 projected += np.log(tolerance / norms[-1]) / np.log(rate)
+        if self._krylov is not None:   # the alternative is Newton-Krylov, not a factorisation
+            return since_build >= 3 and projected > self._krylov_estimate()
         if self._k_solves <= 1:   # built in this solve: only the stagnation guard applies
             return False
         return projected > (self.factorisation_cost + self._k_iterations) / self._k_solves
+
+    def _krylov_estimate(self) -> float:
+        """What a Newton-Krylov solve costs, in back-substitutions: the mean of the last ten."""
+        recent = self._krylov_costs[-10:]
+        return float(np.mean(recent)) if recent else 20.0
+
+
+def _is_direct(ksp: PETSc.KSP) -> bool:
+    return ksp.getType() == "preonly" and ksp.getPC().getType() in ("lu", "cholesky")
 
 
 def _cholesky_twin(ksp: PETSc.KSP) -> PETSc.KSP | None:
