@@ -385,7 +385,8 @@ def _deformed_3d(snaps, out_path, warp, clim, ncol, column_titles):
                                                   (0.0, max(umax, 1e-12))))):
             pl.subplot(2 * r + row, c)
             # pyvista shares scalar bars by title; trailing spaces give each panel its own bar.
-            pl.add_mesh(grid, scalars=name, cmap=cmap, clim=lim, show_edges=False,
+            # a copy per panel: panels drawing one dataset all show its last active scalars
+            pl.add_mesh(grid.copy(), scalars=name, cmap=cmap, clim=lim, show_edges=False,
                         scalar_bar_args={"title": name + " " * (2 * k + row), "vertical": True,
                                          "position_x": 0.84, "position_y": 0.12,
                                          "height": 0.7, "width": 0.07, "title_font_size": 14,

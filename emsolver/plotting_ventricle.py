@@ -57,6 +57,9 @@ def plot_surface_maps(mesh_npz, maps_npz, out, keys=("at", "rt", "apd"), title="
         grid.point_data[key] = np.asarray(d[key], dtype=float)
     surface = grid.extract_surface()       # carries every field
     for row, key in enumerate(keys):
+        # a copy per row: panels drawing one dataset all show its last active scalars
+        surface = surface.copy()
+        surface.set_active_scalars(key)
         finite = np.isfinite(surface.point_data[key])
         clim = ([float(np.min(surface.point_data[key][finite])),
                  float(np.max(surface.point_data[key][finite]))] if finite.any() else [0.0, 1.0])

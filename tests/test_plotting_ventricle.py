@@ -51,3 +51,20 @@ def test_maps_on_other_nodes_are_refused(run_files, tmp_path):
     np.savez(tmp_path / "other.npz", x=np.zeros((3, 3)), at=np.zeros(3))
     with pytest.raises(ValueError, match="not on the same nodes"):
         plot_surface_maps(f"{run_files}/mesh.npz", tmp_path / "other.npz", tmp_path / "x.png")
+
+
+def test_each_map_row_shows_its_own_field(run_files):
+    """The rows share one surface; each must draw its own field, not the last one added. AT
+    (20 x: 0..20 ms) spans the colour map, so its row has the map's blue end; APD is 250
+    everywhere, which drawn with AT's limits would be all dark red."""
+    if MPI.COMM_WORLD.rank != 0:
+        return
+    import matplotlib.image
+    from pathlib import Path
+    folder = Path(run_files)
+    png = plot_surface_maps(folder / "mesh.npz", folder / "maps.npz", folder / "rows.png",
+                            keys=("at", "apd"))
+    rgb = matplotlib.image.imread(png)[..., :3]
+    top = rgb[: int(0.35 * rgb.shape[0])].reshape(-1, 3)   # the AT row above its colour bar
+    jet_blue = (top[:, 2] > 0.6) & (top[:, 0] < 0.3) & (top[:, 1] < 0.5)
+    assert jet_blue.sum() > 100
