@@ -296,17 +296,19 @@ def test_a_symmetric_tangent_is_factorised_by_cholesky_with_the_lu_answer(formul
 
 
 STEEP = np.linspace(2.0, 40.0, 6)   # kPa of T_A in steps the kept K does not contract well
+DEAR = 1000.0   # a factorisation's cost in iterations: Newton-Krylov is taken where it is cheaper
 
 
 @pytest.mark.parametrize("formulation", ["p1", "p2"])
 def test_newton_krylov_gives_the_direct_answer_with_fewer_factorisations(formulation):
     """Newton-Krylov preconditioned by the kept factors (bordered_krylov.py) where the chord
     stalls: over a steep tension ramp the pressures are the factorising Newton's to the
-    tolerances, with GMRES iterations in place of factorisations."""
+    tolerances, with GMRES iterations in place of factorisations (measured: P1 1 vs 19
+    factorisations, 457 GMRES iterations; P2 3 vs 48)."""
     results = {}
     for krylov in (True, False):
         infos, constrained = isovolumic_ramp(formulation, STEEP, reuse_jacobian=True,
-                                             krylov=krylov)
+                                             krylov=krylov, factorisation_cost=DEAR)
         results[krylov] = (np.array([i.pressure for i in infos]), constrained.jacobian_builds,
                            constrained.krylov_iterations)
     np.testing.assert_allclose(results[True][0], results[False][0], rtol=1e-8)
@@ -321,7 +323,7 @@ def test_the_difference_action_follows_the_assembled_tangent():
     results = {}
     for matrix in ("difference", "assembled"):
         infos, constrained = isovolumic_ramp("p2", STEEP, reuse_jacobian=True,
-                                             krylov_matrix=matrix)
+                                             krylov_matrix=matrix, factorisation_cost=DEAR)
         results[matrix] = (np.array([i.pressure for i in infos]), constrained.krylov_iterations,
                            constrained.jacobian_builds)
     np.testing.assert_allclose(results["difference"][0], results["assembled"][0], rtol=1e-8)
@@ -410,7 +412,8 @@ def test_newton_krylov_on_two_ranks_equals_one_rank():
     pressures of the same mesh on one rank."""
     out = []
     for comm in (COMM, MPI.COMM_SELF):
-        infos, constrained = isovolumic_ramp("p2", STEEP, comm=comm, reuse_jacobian=True)
+        infos, constrained = isovolumic_ramp("p2", STEEP, comm=comm, reuse_jacobian=True,
+                                             factorisation_cost=DEAR)
         out.append(np.array([i.pressure for i in infos]))
         assert constrained.krylov_iterations > 0
     np.testing.assert_allclose(out[0], out[1], rtol=1e-8)

@@ -47,8 +47,9 @@ In the active phases the tangent moves within a millisecond (the velocity-depend
 tension stiffens the fibres by ~100 T_A per unit stretch rate, active_stress.py), and the
 chord iteration with a K from the last step contracts by only ~0.6 an iteration. Where the
 chord's contraction over its last two iterations predicts more iterations to the tolerance
-than a Newton-Krylov solve has been costing, the solve continues from the current iterate by
-Newton-Krylov: GMRES on the current tangent preconditioned by the kept factors
+than a Newton-Krylov solve has been costing, and that cost is below a factorisation's (so on
+large meshes: 97 iterations at 46k unknowns, 19 at 1.8k), the solve continues from the current
+iterate by Newton-Krylov: GMRES on the current tangent preconditioned by the kept factors
 (bordered_krylov.py), a GMRES iteration costing a residual and a back-substitution. When GMRES
 needs more than krylov_max_it iterations K is factorised afresh; when a solve cost more than
 the kept factors' average, the next one starts with fresh factors, and a solve that ended with
@@ -259,8 +260,10 @@ class VolumeConstrainedSolve:
                 break
             fresh = self._full_newton or self._rebuild or not self._have_jacobian
             if not (fresh or krylov) and self._stale(norms, since_build, tolerance):
-                # the kept K no longer contracts well: Newton-Krylov on it, else a fresh K
-                krylov = self._krylov is not None
+                # the kept K no longer contracts well: Newton-Krylov on it where that has cost
+                # less than a factorisation (large meshes), else a fresh K
+                krylov = self._krylov is not None and \
+                    self._krylov_estimate() < self.factorisation_cost
                 fresh = not krylov
             self._assemble_load(self._g, gv)
             if krylov:
