@@ -49,7 +49,8 @@ class BorderedKrylov:
         N = like.getSize() + 1
         self._y, self._t, self._a = (like.duplicate() for _ in range(3))
         self.y = like.duplicate()
-        self._op = PETSc.Mat().createPython(((n_aug, N), (n_aug, N)), _Operator(self), comm)
+        # this object is the python context of both: mult() is the operator, apply() the PC
+        self._op = PETSc.Mat().createPython(((n_aug, N), (n_aug, N)), self, comm)
         self._op.setUp()
         self._rhs, self._z = self._op.createVecs()
         self.ksp = PETSc.KSP().create(comm)
@@ -58,7 +59,7 @@ class BorderedKrylov:
         self.ksp.setOperators(self._op)
         pc = self.ksp.getPC()
         pc.setType("python")
-        pc.setPythonContext(_Preconditioner(self))
+        pc.setPythonContext(self)
         self.ksp.setPCSide(PETSc.PC.Side.RIGHT)
         self.ksp.setNormType(PETSc.KSP.NormType.UNPRECONDITIONED)
         self.ksp.setTolerances(rtol=rtol, atol=0.0, max_it=max_it)
@@ -88,32 +89,19 @@ class BorderedKrylov:
         return self._mpi.bcast(float(arr[self._n]) if self._mpi.rank == self._last else None,
                                root=self._last)
 
-
-class _Operator:
-    """The bordered matrix [[K, -G], [g^T, V']] applied to (y, q)."""
-
-    def __init__(self, owner: BorderedKrylov):
-        self.o = owner
-
+    # ------------------------------------------------------- PETSc python-context methods
     def mult(self, mat, z, w):
-        o = self.o
-        q = o._unpack(z, o._y)
-        o.action(o._y, q, o._t)
-        o._pack(o._t, o.g.dot(o._y) + o.dV * q, w)
-
-
-class _Preconditioner:
-    """The exact inverse of [[K_0, -G_0], [g^T, V']] (module docstring)."""
-
-    def __init__(self, owner: BorderedKrylov):
-        self.o = owner
+        """w = [[K, -G], [g^T, V']] z."""
+        q = self._unpack(z, self._y)
+        self.action(self._y, q, self._t)
+        self._pack(self._t, self.g.dot(self._y) + self.dV * q, w)
 
     def apply(self, pc, r, z):
-        o = self.o
-        r_c = o._unpack(r, o._y)
-        o.factors.solve(o._y, o._a)
-        q = (r_c - o.g.dot(o._a)) / o.gb
+        """z = the exact inverse of [[K_0, -G_0], [g^T, V']] applied to r."""
+        r_c = self._unpack(r, self._y)
+        self.factors.solve(self._y, self._a)
+        q = (r_c - self.g.dot(self._a)) / self.gb
         if not np.isfinite(q):
             q = 0.0
-        o._a.axpy(q, o.b)
-        o._pack(o._a, q, z)
+        self._a.axpy(q, self.b)
+        self._pack(self._a, q, z)
