@@ -37,7 +37,7 @@ from forms.materials import (ActiveFibreStress, CardiacMaterial, Guccione, Incom
 from .active import make_active_model
 from .active_stress import ImplicitLandTension
 from .cavity import CavityVolume, pressure_curve
-from .config import RunConfig, to_dict
+from .config import RunConfig, petsc_option_dict, to_dict
 from .coupled import CoupledSolver, FibreStretch, MechanicsParts, share_cores_between_ranks
 from .fibres import Microstructure
 from .fibres.constant import constant_source
@@ -47,6 +47,7 @@ from .geometry import Geometry
 from .geometry.box import box_source
 from .geometry.sources import lv_ellipsoid_source, mesh_file_source
 from .ionic.tt06 import TT06, TT06Parameters
+from .linear_solver import LinearSolver
 from .mechanics import Fixed, MechanicsSolver, PinnedPoint, Pressure, Roller, Spring
 from .monodomain import Feedback, MonodomainParameters, MonodomainSolver, SolverOptions
 from .regions import parameter_fields
@@ -185,6 +186,14 @@ def mechanics_degree(cfg: RunConfig) -> tuple[int, int]:
     return k, 2 * k
 
 
+def build_linear_solver(cfg: RunConfig) -> LinearSolver:
+    """The mechanics' linear solver of [mechanics] (emsolver/linear_solver.py)."""
+    m = cfg.mechanics
+    return LinearSolver(kind=m.linear_solver, amg=m.preconditioner, rtol=m.ksp_rtol,
+                        max_it=m.ksp_max_it, eisenstat_walker=m.eisenstat_walker,
+                        crossover=m.linear_crossover)
+
+
 def build_boundary_conditions(cfg: RunConfig, geometry: Geometry) -> list:
     return [BC_SOURCES[bc.type](bc, geometry, cfg) for bc in cfg.mechanics.bcs]
 
@@ -295,7 +304,8 @@ def build_mechanics(cfg: RunConfig, tissue: Tissue, electrics: MonodomainSolver,
         bcs=build_boundary_conditions(cfg, tissue.mechanics),
         loads=build_loads(cfg, tissue.mechanics, curves), active_tension=active_tension,
         petsc_options={"snes_rtol": m.snes_rtol, "snes_atol": m.snes_atol,
-                       "snes_max_it": m.snes_max_it},
+                       "snes_max_it": m.snes_max_it, **petsc_option_dict(m.petsc_options)},
+        linear_solver=build_linear_solver(cfg),
         max_halvings=m.max_retries, reuse_jacobian=m.reuse_jacobian, extrapolate=m.extrapolate,
         degree=degree, quadrature_degree=q)
     # Displacements on the monodomain's own space where it has one: set_deformation then copies.

@@ -50,6 +50,9 @@ STIMULUS_SHAPES = ("box", "endocardium", "sites")
 # The ellipsoid's conventional anterior and septal directions (emsolver.ventricular.coordinates)
 DEFAULT_ANTERIOR, DEFAULT_SEPTAL = (0.0, 1.0, 0.0), (1.0, 0.0, 0.0)
 MECHANICS_ELEMENTS = ("p1", "p2", "taylor-hood")
+# emsolver.linear_solver.KINDS and AMG (a test checks that they agree)
+LINEAR_SOLVERS = ("auto", "direct", "iterative")
+MECHANICS_AMG = ("gamg", "hypre")
 # The active models' named parameter sets, the default first (emsolver.active.PRESETS; a test
 # checks that the two agree).
 ACTIVE_PRESETS = {"land2012": ("tt06", "carp"), "land2017": ("intact", "skinned")}
@@ -270,6 +273,28 @@ class MechanicsConfig:
                             "or taylor-hood (P2 u, P1 pressure, exactly incompressible, J = 1; "
                             "K unused). Ventricles (tetrahedra) default to p2",
                       choices=MECHANICS_ELEMENTS)
+    linear_solver: str = _f("auto", "direct (MUMPS LU), iterative (Krylov + algebraic multigrid: "
+                            "GMRES + AMG with the rigid-body modes for p1/p2, FGMRES + a Schur "
+                            "fieldsplit with the pressure mass matrix for taylor-hood; "
+                            "emsolver/linear_solver.py) or auto: direct up to linear_crossover "
+                            "unknowns, where a factorisation is cheaper, iterative above, "
+                            "where it alone scales", choices=LINEAR_SOLVERS)
+    preconditioner: str = _f("gamg", "the multigrid of the displacement (block) in an iterative "
+                             "solve: gamg (PETSc's smoothed aggregation, always built in) or "
+                             "hypre (BoomerAMG, where PETSc has it)", choices=MECHANICS_AMG)
+    ksp_rtol: float = _f(1e-8, "Krylov relative tolerance of an iterative solve (the first "
+                         "Newton step's with eisenstat_walker); the Newton residual tolerances "
+                         "decide convergence, so the answer is the direct solver's",
+                         lo=0.0, hi=1.0, lo_open=True)
+    ksp_max_it: int = _f(500, "Krylov iterations per linear solve", lo=1)
+    eisenstat_walker: bool = _f(True, "Krylov tolerance per Newton step after Eisenstat & "
+                                "Walker 1996 (loose far from the solution): fewer Krylov "
+                                "iterations, the same converged answer")
+    linear_crossover: int = _f(50000, "unknowns above which auto solves iteratively "
+                               "(benchmarks/RESULTS.md, mechanics linear solvers)", lo=0)
+    petsc_options: tuple[str, ...] = _f((), "expert PETSc options of the mechanics SNES/KSP/PC "
+                                        "as 'key=value' (no '-', no prefix), applied last, e.g. "
+                                        "'fieldsplit_u_pc_gamg_threshold=0.02'")
 
 
 # [circulation] defaults: human values scaled to Land's LV. The 3-element Windkessel and valve
@@ -751,6 +776,30 @@ def _validate_tissue(cfg: RunConfig) -> None:
         _check_readable("fibres.path", f.path, folder=True)
 
 
+def _check_linear_solver(m) -> None:
+    """The mechanics' PETSc options parse, and an iterative solve's multigrid exists."""
+    for i, entry in enumerate(m.petsc_options):
+        key, sep, _ = entry.partition("=")
+        if not sep or not key.strip() or key.strip().startswith("-"):
+            raise ConfigError(f"mechanics.petsc_options[{i}] = {entry!r}: expected 'key=value' "
+                              "with the key without '-', e.g. 'ksp_monitor=' or "
+                              "'pc_gamg_threshold=0.02'")
+    if m.linear_solver != "direct" and m.preconditioner == "hypre":
+        from .linear_solver import has_hypre
+        if not has_hypre():
+            raise ConfigError("mechanics.preconditioner = 'hypre': this PETSc is built without "
+                              "hypre; use 'gamg'")
+
+
+def petsc_option_dict(entries: tuple[str, ...]) -> dict:
+    """mechanics.petsc_options as {key: value} (an empty value: a flag)."""
+    out = {}
+    for entry in entries:
+        key, _, value = entry.partition("=")
+        out[key.strip()] = value.strip() or None
+    return out
+
+
 def _check_readable(key: str, path: str, folder: bool) -> None:
     """`path` names an existing, readable file (or folder: an ADIOS2 checkpoint)."""
     import os
@@ -784,6 +833,7 @@ def _validate(cfg: RunConfig) -> None:
     if cfg.electrics.sigma_t > cfg.electrics.sigma_l:
         raise ConfigError("electrics.sigma_t: must not exceed electrics.sigma_l (fibre is the fast direction)")
     _check_ventricle(cfg)
+    _check_linear_solver(cfg.mechanics)
     for i, r in enumerate(cfg.regions):
         key = f"regions[{i}]"
         if r.Ko is None and r.f_atp is None and r.cell_type is None:

@@ -100,6 +100,7 @@ class LVResult:
     newton: int
     solve_seconds: float
     min_det_F: float       # over the quadrature points: <= 0 means a folded (spurious) state
+    krylov: int = 0        # Krylov iterations (an iterative linear solver; 1 a solve if direct)
 
 
 def make_case(problem: LVProblem, mesh_size: float = 3.0, degree: int = 2,
@@ -186,25 +187,28 @@ def min_det_F(case: LVCase, u: fem.Function) -> float:
 
 def solve(problem: LVProblem, mesh_size: float = 3.0, formulation: str = "taylor-hood",
           K: float = 1.0e3, load_steps: int = 5, comm: MPI.Comm = MPI.COMM_WORLD,
-          case: LVCase | None = None, active_law=None, unfold: bool = True) -> LVResult:
+          case: LVCase | None = None, active_law=None, unfold: bool = True,
+          linear_solver=None) -> LVResult:
     """Solve `problem` (module docstring) and return the benchmark outputs.
-    unfold: Newton steps shortened to keep det F > 0 (MechanicsSolver's keep_unfolded)."""
+    unfold: Newton steps shortened to keep det F > 0 (MechanicsSolver's keep_unfolded);
+    linear_solver: an emsolver.linear_solver.LinearSolver (default: direct)."""
     if not (isinstance(load_steps, int) and load_steps >= 1):
         raise ValueError(f"LV benchmark: load_steps must be an integer >= 1, got {load_steps!r}")
     _check_formulation(formulation)
     degree = FORMULATIONS[formulation]
     case = case if case is not None else make_case(problem, mesh_size, degree, comm)
     solver, Ta = build_solver(problem, case, formulation, K, active_law, extrapolate=True,
-                              keep_unfolded=unfold)
+                              keep_unfolded=unfold, linear_solver=linear_solver)
     volume0 = cavity_volume(case, solver.u)
-    newton = 0
+    newton = krylov = 0
     t0 = time.perf_counter()
     for k in range(1, load_steps + 1):
         s = k / load_steps
         solver.pressures[0].value = s * problem.pressure
         if Ta is not None:
             Ta.x.array[:] = s * problem.active_tension
-        newton += solver.solve(step=k).iterations
+        info = solver.solve(step=k)
+        newton, krylov = newton + info.iterations, krylov + info.krylov_iterations
     seconds = time.perf_counter() - t0
     endo, epi = apex_z(solver.u)
     dofs = solver.V.dofmap.index_map.size_global * solver.V.dofmap.index_map_bs
@@ -214,4 +218,4 @@ def solve(problem: LVProblem, mesh_size: float = 3.0, formulation: str = "taylor
     return LVResult(problem.name, formulation, case.shape.mesh_size,
                     msh.topology.index_map(3).size_global, dofs, endo, epi,
                     cavity_volume(case, solver.u), volume0, newton, seconds,
-                    min_det_F(case, solver.u))
+                    min_det_F(case, solver.u), krylov)

@@ -62,6 +62,7 @@ from dolfinx import fem, geometry
 from dolfinx import mesh as dmesh
 
 from emsolver import jit
+from emsolver.linear_solver import LinearSolver, configure_iterative
 from forms import kinematics
 from forms import mechanics as weak
 from forms.materials import CardiacMaterial
@@ -97,17 +98,6 @@ DIRECT = {
 # same Newton iterates to the SNES tolerance. Not for saddle points (PETSc's LU does not pivot)
 # nor large 3-D systems (its fill grows faster than MUMPS'). 0 turns it off.
 SERIAL_LU_MAX_UNKNOWNS = 5000
-
-# Iterative option for large meshes: GMRES + smoothed aggregation AMG with the rigid body
-# modes as near-null space (set by the solver when pc_type is gamg).
-ITERATIVE = {
-    **{k: v for k, v in DIRECT.items() if not k.startswith(("ksp", "pc"))},
-    "ksp_type": "gmres",
-    "ksp_rtol": 1e-8,
-    "ksp_max_it": 500,
-    "pc_type": "gamg",
-}
-
 
 # --------------------------------------------------------------------------------------------
 # Boundary condition and load specifications
@@ -184,7 +174,7 @@ class SolveInfo:
     substeps: int              # 1 when the full load converged at once
     residuals: tuple           # residual norms of the last Newton solve
     jacobian_builds: int = 0   # Jacobians assembled (and so factorised) in this solve
-    krylov_iterations: int = 0  # GMRES iterations of a Newton-Krylov (none here)
+    krylov_iterations: int = 0  # Krylov iterations of the linear solves (iterative solver)
 
 
 def _reason_name(reason):
@@ -283,9 +273,11 @@ class MechanicsSolver:
     def __init__(self, mesh, material: CardiacMaterial, fibre, sheet=None, bcs=(), loads=(),
                  active_tension=None, petsc_options=None, degree=1, quadrature_degree=None,
                  max_halvings=3, reuse_jacobian=False, stale_max_it=6, extrapolate=False,
-                 keep_unfolded=False):
-        self._check_arguments(mesh, material, degree, max_halvings, stale_max_it,
-                              petsc_options)
+                 keep_unfolded=False, linear_solver: LinearSolver | None = None):
+        self._check_arguments(mesh, material, degree, max_halvings, stale_max_it)
+        # the default stays the direct solve of the callers that name none
+        self.linear_solver = linear_solver if linear_solver is not None else \
+            LinearSolver(kind="direct")
         self.mesh = mesh
         self.material = material
         self.max_halvings = max_halvings
@@ -293,6 +285,7 @@ class MechanicsSolver:
         self.extrapolate = bool(extrapolate)
         self.stale_max_it = stale_max_it
         self.jacobian_builds = 0
+        self.krylov_iterations = 0     # linear iterations of all solves (1 a solve if direct)
         u_form, p_form = self._make_spaces(degree)
         self.a0 = self._direction(fibre, "fibre")
         self.t0 = None if sheet is None else self._direction(sheet, "sheet")
@@ -314,7 +307,7 @@ class MechanicsSolver:
 
     # -- construction, in order ------------------------------------------------------------------
     @staticmethod
-    def _check_arguments(mesh, material, degree, max_halvings, stale_max_it, petsc_options):
+    def _check_arguments(mesh, material, degree, max_halvings, stale_max_it):
         if not isinstance(material, CardiacMaterial):
             raise ValueError(f"material must be a CardiacMaterial, got {type(material).__name__}")
         if not (isinstance(degree, int) and degree >= 1):
@@ -328,10 +321,6 @@ class MechanicsSolver:
             if degree < 2:
                 raise ValueError("Incompressible needs degree >= 2 (Taylor-Hood Q_k-Q_(k-1)), "
                                  f"got degree={degree}")
-            pc = {**DIRECT, **(petsc_options or {})}.get("pc_type")
-            if pc != "lu":  # GAMG and the like do not handle the zero pressure block
-                raise ValueError("Incompressible needs a direct solve (pc_type lu) for its "
-                                 f"saddle-point system, got pc_type={pc!r}")
         if mesh.topology.dim != mesh.geometry.dim:
             raise ValueError("MechanicsSolver needs a mesh whose topological and geometric "
                              f"dimensions agree, got {mesh.topology.dim} and {mesh.geometry.dim}")
@@ -546,13 +535,23 @@ class MechanicsSolver:
             raise ValueError(f"component must be 0..{self.mesh.geometry.dim - 1}, got {c!r}")
 
     def _create_snes(self, petsc_options):
+        """The SNES with the options of the linear solver (emsolver/linear_solver.py), the
+        caller's petsc_options last; then what an iterative solve needs besides options."""
+        n = self._A.getSize()[0]
         options = dict(DIRECT)
-        if (self.mesh.comm.size == 1 and not self._mixed
-                and self._A.getSize()[0] <= SERIAL_LU_MAX_UNKNOWNS):
+        kind = self.linear_solver.resolved(n)
+        if (kind == "direct" and self.mesh.comm.size == 1 and not self._mixed
+                and n <= SERIAL_LU_MAX_UNKNOWNS):
             options["pc_factor_mat_solver_type"] = "petsc"    # see SERIAL_LU_MAX_UNKNOWNS
+        options.update(self.linear_solver.petsc_options(n, self._mixed))
         options.update(petsc_options or {})
-        if options.get("pc_type") != "lu":  # e.g. ITERATIVE: no factorisation package
+        if options.get("pc_type") != "lu":  # an iterative solve: no factorisation package
             options.pop("pc_factor_mat_solver_type", None)
+        pc_type = options.get("pc_type")
+        if self._mixed and pc_type not in ("lu", "fieldsplit"):
+            # AMG alone does not handle the zero pressure block
+            raise ValueError("Incompressible needs a direct solve (pc_type lu) or the Schur "
+                             f"fieldsplit of an iterative one, got pc_type={pc_type!r}")
         snes = PETSc.SNES().create(self.mesh.comm)
         prefix = f"emsolver_mechanics_{id(self)}_"
         snes.setOptionsPrefix(prefix)
@@ -568,32 +567,19 @@ class MechanicsSolver:
         self._rebuild = True
         self._jac_mode, self._built_this_solve = "every", False
         snes.setConvergenceHistory(reset=True)
-        if options.get("pc_type") == "gamg":
-            self._A.setNearNullSpace(self._rigid_body_modes())
+        self._split = None    # what an iterative solve keeps alive (index sets, modes)
+        if pc_type == "fieldsplit":
+            self._split = configure_iterative(snes.getKSP(), self._A, self.W, self._u_map,
+                                              self._p_map, self.material.passive.shear_modulus)
+        elif pc_type in ("gamg", "hypre"):
+            self._split = configure_iterative(snes.getKSP(), self._A, self.V)
         return snes
 
-    def _rigid_body_modes(self):
-        """Translations and infinitesimal rotations, orthonormalised, for GAMG."""
-        gdim = self.mesh.geometry.dim
-        n_own = self.V.dofmap.index_map.size_local
-        X = self.V.tabulate_dof_coordinates()[:n_own, :gdim]
-        modes = [np.zeros((n_own, gdim)) for _ in range(3 if gdim == 2 else 6)]
-        for i in range(gdim):
-            modes[i][:, i] = 1.0
-        if gdim == 2:
-            modes[2][:, 0], modes[2][:, 1] = -X[:, 1], X[:, 0]
-        else:
-            for k, (i, j) in enumerate([(0, 1), (1, 2), (2, 0)]):
-                modes[3 + k][:, i], modes[3 + k][:, j] = -X[:, j], X[:, i]
-        vecs = []
-        for m in modes:
-            vec = self._A.createVecLeft()
-            vec.array[:] = m.reshape(-1)
-            for w in vecs:  # Gram-Schmidt
-                vec.axpy(-vec.dot(w), w)
-            vec.normalize()
-            vecs.append(vec)
-        return PETSc.NullSpace().create(vectors=vecs, comm=self.mesh.comm)
+    @property
+    def linear_solver_kind(self) -> str:
+        """"direct" or "iterative": how this solver's linear systems are solved."""
+        return "direct" if self.snes.getKSP().getPC().getType() in ("lu", "cholesky") \
+            else "iterative"
 
     # ----------------------------------------------------------------------------------------
     def _set_u(self, x):
@@ -642,6 +628,7 @@ class MechanicsSolver:
         self._jac_mode, self._built_this_solve = mode, False
         self.snes.setTolerances(max_it=max_it)
         self.snes.solve(None, self._x)
+        self.krylov_iterations += self.snes.getLinearSolveIterations()
         return self.snes.getConvergedReason(), self.snes.getIterationNumber()
 
     def _newton(self):
@@ -683,7 +670,7 @@ class MechanicsSolver:
         t, step: only used to name the failure in `MechanicsDivergence`."""
         self.begin_loads()
         w = self._w   # the unknown: u itself, or (u, p) when mixed
-        iterations, builds = 0, self.jacobian_builds
+        iterations, builds, krylov = 0, self.jacobian_builds, self.krylov_iterations
         for halving in range(self.max_halvings + 1):
             n = 2 ** halving
             w.x.array[:] = self._u_last.x.array
@@ -702,7 +689,8 @@ class MechanicsSolver:
                 fnorms, _ = self.snes.getConvergenceHistory()
                 return SolveInfo(iterations, reason, _reason_name(reason), n,
                                  tuple(float(f) for f in fnorms),
-                                 self.jacobian_builds - builds)
+                                 self.jacobian_builds - builds,
+                                 self.krylov_iterations - krylov)
         self.restart_loads()
         self._s.value = 1.0
         raise MechanicsDivergence(

@@ -31,6 +31,11 @@ class PassiveLaw(Protocol):
     def strain_energy(self, C, a0, t0):
         """W_P in kPa as a UFL expression of C and the reference fibre (a0) / sheet (t0)."""
 
+    @property
+    def shear_modulus(self) -> float:
+        """The small-strain shear modulus (kPa), mean over the shear planes: a stiffness
+        scale (e.g. of the Schur preconditioner of a saddle-point solve), not a law."""
+
 
 class CompressibilityLaw(Protocol):
     # True when W_V needs a pressure unknown p: strain_energy(J, p) then (a mixed u-p solve)
@@ -85,6 +90,14 @@ class OrthotropicExponential:
         for name in ("b_l", "b_t", "b_lt", "b_n", "b_ln", "b_tn"):
             _require_positive(name, getattr(self, name), allow_zero=True)
 
+    @property
+    def shear_modulus(self) -> float:
+        """At E -> 0, W = (c/2) Q; a shear E_ab = gamma/2 gives Q = b_ab I8ab^2 = b_ab gamma^2
+        (I8 = 2 E_ab), so mu_ab = c b_ab; the mean over the fibre-sheet plane and those of the
+        3-D completion that are present."""
+        shears = [b for b in (self.b_lt, self.b_ln, self.b_tn) if b > 0] or [self.b_lt]
+        return self.c * float(sum(shears)) / len(shears)
+
     def completed_3d(self) -> "OrthotropicExponential":
         """This law with the transversely isotropic sheet-normal terms (class docstring):
         b_n = b_t, b_ln = b_lt, b_tn = 2 b_t: Guccione's law with b_f = 4 b_l, b_t = 4 b_t,
@@ -132,6 +145,13 @@ class Guccione:
         _require_positive("C", self.C)
         for name in ("b_f", "b_t", "b_fs"):
             _require_positive(name, getattr(self, name), allow_zero=True)
+
+    @property
+    def shear_modulus(self) -> float:
+        """At E -> 0, W = (C/2) Q; a shear gamma gives Q = 2 b (gamma/2)^2, so mu = C b / 2
+        with b = b_fs (fibre-sheet, fibre-normal) or b_t (sheet-normal); their mean over the
+        three planes (isotropic b = 1: mu = C/2, linear elasticity's)."""
+        return self.C * (2.0 * self.b_fs + self.b_t) / 6.0
 
     def strain_energy(self, C, a0, t0=None):
         E = 0.5 * (C - ufl.Identity(C.ufl_shape[0]))

@@ -184,7 +184,7 @@ def test_pv_metrics_read_the_valve_phases(tmp_path):
 FORMULATIONS = {"p1": 1, "p2": 2, "taylor-hood": 2}
 
 
-def lv_mechanics(formulation, comm=COMM, keep_unfolded=False):
+def lv_mechanics(formulation, comm=COMM, keep_unfolded=False, linear_solver=None):
     """A coarse LV (cm; gmsh edge 6 mm: ~300 tetrahedra), Land problem 3's Guccione set,
     +60/-60 degree fibres, base fixed, a follower pressure on ENDO and a T_A Function."""
     from emsolver.fibres.rule_based import lv_rule
@@ -201,7 +201,8 @@ def lv_mechanics(formulation, comm=COMM, keep_unfolded=False):
     base, endo = (g.facet_tags.find(g.marker(n)) for n in ("BASE", "ENDO"))
     solver = MechanicsSolver(g.mesh, material, fibre=micro.f0, bcs=[Fixed(base)],
                              loads=[Pressure(endo, 0.0)], active_tension=Ta, degree=degree,
-                             quadrature_degree=q, keep_unfolded=keep_unfolded)
+                             quadrature_degree=q, keep_unfolded=keep_unfolded,
+                             linear_solver=linear_solver)
     return solver, Ta, CavityVolume(g, solver.u)
 
 
@@ -226,10 +227,10 @@ def test_isovolumic_contraction_holds_the_volume_to_the_solver_tolerance():
     assert pressures[-1] > 10.0       # 40 kPa of fibre tension: isovolumic pressure > 10 kPa
 
 
-def isovolumic_ramp(formulation, tensions, comm=COMM, **kwargs):
+def isovolumic_ramp(formulation, tensions, comm=COMM, linear_solver=None, **kwargs):
     """Inflate the LV to 1 kPa, then raise T_A through `tensions` with V held: the infos of
     the constrained solves and the VolumeConstrainedSolve (kwargs: its settings)."""
-    solver, Ta, cavity = lv_mechanics(formulation, comm=comm)
+    solver, Ta, cavity = lv_mechanics(formulation, comm=comm, linear_solver=linear_solver)
     solver.pressures[0].value = 1.0
     solver.solve()
     V = cavity()
@@ -314,6 +315,23 @@ def test_newton_krylov_gives_the_direct_answer_with_fewer_factorisations(formula
     np.testing.assert_allclose(results[True][0], results[False][0], rtol=1e-8)
     assert results[True][2] > 0 and results[False][2] == 0
     assert results[True][1] < results[False][1]
+
+
+@pytest.mark.parametrize("formulation", ["p2", "taylor-hood"])
+def test_iterative_linear_solver_gives_the_direct_answer(formulation):
+    """The bordered Newton with an iterative linear solver (Newton-Krylov on the bordered
+    system, preconditioned by the multigrid / Schur fieldsplit of the kept K): over a steep
+    tension ramp the pressures are the direct solver's to the tolerances, on 1 and 2 ranks."""
+    from emsolver.linear_solver import LinearSolver
+    results = {}
+    for kind in ("direct", "iterative"):
+        infos, constrained = isovolumic_ramp(formulation, STEEP, reuse_jacobian=True,
+                                             linear_solver=LinearSolver(kind))
+        results[kind] = np.array([i.pressure for i in infos])
+        if kind == "iterative":
+            assert constrained.solver.linear_solver_kind == "iterative"
+            assert constrained.krylov_iterations > 0
+    np.testing.assert_allclose(results["iterative"], results["direct"], rtol=1e-8)
 
 
 def test_the_difference_action_follows_the_assembled_tangent():

@@ -16,7 +16,8 @@ import dolfinx.fem.petsc
 from dolfinx import fem
 from dolfinx import mesh as dmesh
 
-from emsolver.mechanics import (ITERATIVE, Fixed, MechanicsDivergence, MechanicsSolver,
+from emsolver.linear_solver import LinearSolver
+from emsolver.mechanics import (Fixed, MechanicsDivergence, MechanicsSolver,
                                 PinnedPoint, Pressure, Roller, boundary_measure)
 from forms import kinematics
 from forms.materials import (CardiacMaterial, Guccione, Incompressible, OrthotropicExponential,
@@ -206,9 +207,10 @@ def test_load_substepping_recovers_and_divergence_is_reported():
 
 
 def test_iterative_option_gmres_gamg_gives_the_same_equilibrium():
-    solver, _ = active_block(2.0, petsc_options=ITERATIVE)
+    solver, _ = active_block(2.0, linear_solver=LinearSolver("iterative"))
     solver.solve()
     assert solver.snes.getKSP().getPC().getType() == "gamg"
+    assert solver.linear_solver_kind == "iterative"
     lam = active_equilibrium_stretch(2.0)
     # ksp_rtol 1e-8 per Newton step; the converged Newton residual is still 1e-10 relative
     assert 1 + solver.displacement_at((1.0, 1.0))[0] == pytest.approx(lam, rel=HOMOGENEOUS_RTOL)
@@ -418,4 +420,4 @@ def test_incompressible_bad_combinations_raise():
         MechanicsSolver(unit_square(), material, fibre=(1, 0), sheet=(0, 1), degree=1)
     with pytest.raises(ValueError, match="direct solve"):
         MechanicsSolver(unit_square(), material, fibre=(1, 0), sheet=(0, 1), degree=2,
-                        petsc_options=ITERATIVE)
+                        petsc_options={"ksp_type": "gmres", "pc_type": "gamg"})

@@ -80,6 +80,14 @@ from .windkessel import ClosedLoopWindkessel
 __all__ = ["ConstrainedInfo", "VolumeConstrainedSolve", "CirculationCoupling",
            "factorisation_cost_model"]
 
+# With an iterative linear solver a "factorisation" is a Jacobian assembly and the multigrid's
+# set-up, against a Krylov solve per iteration: a few iterations' worth, not 0.45 sqrt(N)
+# (benchmarks/RESULTS.md, mechanics linear solvers).
+ITERATIVE_REBUILD_COST = 3.0
+# GMRES iterations (and restart) of one bordered Newton-Krylov step with the multigrid: more
+# than with exact factors, fewer than a rebuild costs
+ITERATIVE_KRYLOV_MAX_IT = 60
+
 # V_0D(p) -> (volume, d volume / dp)
 VolumeTarget = Callable[[float], tuple[float, float]]
 
@@ -139,6 +147,16 @@ class VolumeConstrainedSolve:
                              f"got {krylov_max_it!r}")
         self._krylov = BorderedKrylov(self._x, krylov_rtol, krylov_max_it) \
             if krylov and _is_direct(self.ksp) else None
+        # An iterative linear solver: every iteration is Newton-Krylov on the bordered system,
+        # preconditioned by one application of the SNES's own preconditioner (AMG, or the
+        # Schur fieldsplit) on the kept K; b = K^-1 G by the full Krylov solve at each build.
+        # (Eliminating dp as the chord does needs a and b exact: inexact ones diverge.)
+        self._preconditioner = None
+        if not _is_direct(self.ksp):
+            self._preconditioner = PETSc.KSP().create(self.ksp.getComm())
+            self._preconditioner.setType("preonly")
+            self._preconditioner.setPC(self.ksp.getPC())
+            self._krylov = BorderedKrylov(self._x, krylov_rtol, ITERATIVE_KRYLOV_MAX_IT)
         self._K = solver.create_matrix() if self._krylov is not None else None
         self._Gx = solver.create_vector()           # G at the current iterate
         self._xs = solver.create_vector()           # a perturbed iterate
@@ -160,7 +178,8 @@ class VolumeConstrainedSolve:
                              f"{stale_rate}")
         self.stale_max_it, self.stale_rate = stale_max_it, float(stale_rate)
         if factorisation_cost is None:
-            factorisation_cost = factorisation_cost_model(solver.create_vector().getSize())
+            factorisation_cost = factorisation_cost_model(solver.create_vector().getSize()) \
+                if _is_direct(self.ksp) else ITERATIVE_REBUILD_COST
         if not factorisation_cost >= 0:
             raise ValueError(f"VolumeConstrainedSolve: factorisation_cost must be >= 0, got "
                              f"{factorisation_cost}")
@@ -259,7 +278,16 @@ class VolumeConstrainedSolve:
             if it == self.max_it:
                 break
             fresh = self._full_newton or self._rebuild or not self._have_jacobian
-            if not (fresh or krylov) and self._stale(norms, since_build, tolerance):
+            if self._preconditioner is not None:
+                ok, its = self._krylov_step(x, p, R, c, gv, dV_0D, fresh)
+                cost += its + 1
+                if ok:
+                    p += self._dp
+                    continue
+                # GMRES failed on a fresh K too (a poor multigrid: e.g. a stiff penalty):
+                # an exact step on that K, with full Krylov solves for a and b
+                fresh = False
+            elif not (fresh or krylov) and self._stale(norms, since_build, tolerance):
                 # the kept K no longer contracts well: Newton-Krylov on it where that has cost
                 # less than a factorisation (large meshes), else a fresh K
                 krylov = self._krylov is not None and \
@@ -292,6 +320,8 @@ class VolumeConstrainedSolve:
             self._k_iterations += 1
             cost += 1
             self._factors.solve(R, a)
+            if self._krylov is None and not _is_direct(self._factors):
+                self.krylov_iterations += self._factors.getIterationNumber()
             denominator = gv.dot(b) + dV_0D
             if not (np.isfinite(denominator) and denominator != 0.0):
                 return False, it, p, None
@@ -303,6 +333,38 @@ class VolumeConstrainedSolve:
             x.axpy(-alpha, y)
             p += alpha * dp
         return False, self.max_it, p, None
+
+    def _krylov_step(self, x, p, R, c, gv, dV_0D, fresh) -> tuple[bool, int]:
+        """An iterative solver's Newton step: GMRES on the bordered system preconditioned by
+        the kept K's multigrid; K renewed when asked (fresh) or when GMRES does not converge
+        with the kept one. Updates x; the pressure update is self._dp."""
+        s, k = self.solver, self.load
+        self._assemble_load(self._g, gv)
+        for attempt in range(2):
+            if fresh or attempt:
+                K = s.assemble_jacobian(x)
+                self.ksp.setOperators(K)
+                self._preconditioner.setOperators(K)
+                self._assemble_load(self._G, self._Gv)
+                self.ksp.solve(self._Gv, self._b)    # b = K^-1 G, to the Krylov tolerance
+                self.krylov_iterations += self.ksp.getIterationNumber()
+                self.jacobian_builds += 1
+                self._have_jacobian, self._rebuild = True, False
+                self._k_solves, self._k_iterations = 1, 0
+                s.assemble_residual(x, R)             # the assembly moved the unknown
+            ok, y, dp, its = self._krylov.solve(self._action(x, p, R), R, c, gv, dV_0D,
+                                                self._preconditioner, self._b)
+            s.hold_pressure(k, p)
+            self.krylov_iterations += its
+            self._k_iterations += its + 1
+            if ok:
+                alpha = s.unfolding_step_length(x, y) if s.keep_unfolded else 1.0
+                x.axpy(-alpha, y)
+                self._dp = alpha * dp
+                return True, its
+            if fresh or attempt:
+                break
+        return False, its
 
     def _close(self, cost: int, krylov: bool) -> None:
         """After a converged solve that cost `cost` back-substitutions since the last
