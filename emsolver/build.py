@@ -8,11 +8,13 @@ In order (each a function of its own, usable alone):
   fibres        a Microstructure on each mesh from FIBRE_SOURCES[fibres.kind] (the one
                 Microstructure every solver reads: conductivity, pulled-back conductivity,
                 active stress, lambda, passive invariants);
-  cell model    TT06 at the owned electrical DOFs with the ischemic fields of the regions;
+  cell model    CELL_MODELS[cell.model] (TT06) at the owned electrical DOFs with the ischemic
+                fields of the regions;
   active model  Land 2012 or 2017 at the same points;
   electrics     the MonodomainSolver (the run's Telemetry injected);
   mechanics     material, boundary conditions (BC_SOURCES) and loads (LOAD_SOURCES), the
-                MechanicsSolver, the implicit Land tension and the transfers between the meshes.
+                MechanicsSolver, the implicit Land tension, the transfers between the meshes
+                and, for a cavity, its 0-D circulation (CIRCULATION_MODELS) and mechanics step.
 
 A source is a function registered by name: a new geometry, fibre field, boundary condition or
 load is a new entry in these tables (and its name in emsolver.config), not an edit of the loop.
@@ -23,10 +25,16 @@ load is a new entry in these tables (and its name in emsolver.config), not an ed
     BC source        (bc config, geometry, run config) -> a mechanics BC spec (Fixed, Roller,
                      PinnedPoint, Spring)
     load source      (load config, geometry) -> a mechanics load spec (Pressure)
+    cell model       CellModelEntry: the class (emsolver/ionic/base.py's CellModel protocol:
+                     name, calcium_index, cell_type_names, region_fields) and its parameter
+                     set from the [cell] section
+    circulation      ([circulation] config, the unloaded cavity volume [mL]) -> a
+                     mechanics_step.CirculationModel
 """
 from __future__ import annotations
 
 import dataclasses
+from typing import Callable
 
 from dolfinx import fem
 from mpi4py import MPI
@@ -37,7 +45,8 @@ from forms.materials import (ActiveFibreStress, CardiacMaterial, Guccione, Incom
 from .active import make_active_model
 from .active_stress import ImplicitLandTension
 from .cavity import CavityVolume, pressure_curve
-from .config import RunConfig, to_dict
+from .circulation import ClosedLoopWindkessel, VolumeConstrainedSolve, WindkesselParameters
+from .config import CellConfig, ConfigError, RunConfig, to_dict
 from .coupled import CoupledSolver, FibreStretch, MechanicsParts, share_cores_between_ranks
 from .fibres import Microstructure
 from .fibres.constant import constant_source
@@ -48,13 +57,15 @@ from .geometry.box import box_source
 from .geometry.sources import lv_ellipsoid_source, mesh_file_source
 from .ionic.tt06 import TT06, TT06Parameters
 from .mechanics import Fixed, MechanicsSolver, PinnedPoint, Pressure, Roller, Spring
+from .mechanics_step import CoupledCirculation, WindkesselCirculation
 from .monodomain import Feedback, MonodomainParameters, MonodomainSolver, SolverOptions
-from .regions import parameter_fields
+from .regions import REGION_PARAMETERS, cell_type_code, parameter_fields
 from .stimulus import Box, Stimulus
 from .telemetry import Telemetry
 from .transfer import Transfer
 
-__all__ = ["GEOMETRY_SOURCES", "FIBRE_SOURCES", "BC_SOURCES", "LOAD_SOURCES", "Tissue",
+__all__ = ["GEOMETRY_SOURCES", "FIBRE_SOURCES", "BC_SOURCES", "LOAD_SOURCES", "CELL_MODELS",
+           "CIRCULATION_MODELS", "CellModelEntry", "Tissue", "check_cell",
            "build_tissue", "build_material", "build_boundary_conditions", "build_loads",
            "cell_parameters", "build_ventricular_coordinates", "build_stimuli",
            "build_cell_model", "build_active_model", "build_electrics",
@@ -198,10 +209,64 @@ def build_loads(cfg: RunConfig, geometry: Geometry, curves=None) -> list:
 
 
 # ------------------------------------------------------------------- cell and active models
-def cell_parameters(cfg: RunConfig) -> TT06Parameters:
-    overrides = {k: getattr(cfg.cell, k) for k in ("G_sac", "G_Ko", "v_R")
-                 if getattr(cfg.cell, k) is not None}
+@dataclasses.dataclass(frozen=True)
+class CellModelEntry:
+    """A cell model of the registry: `model` the class (base.CellModel: its name, layers and
+    region fields are class attributes, read before anything is built) and `parameters` its
+    parameter set from the [cell] section."""
+    model: type
+    parameters: Callable[[CellConfig], object]
+
+
+def _tt06_parameters(cell: CellConfig) -> TT06Parameters:
+    """The module's documented defaults with the [cell] section's I_sac overrides."""
+    overrides = {k: getattr(cell, k) for k in ("G_sac", "G_Ko", "v_R")
+                 if getattr(cell, k) is not None}
     return TT06Parameters(**overrides)
+
+
+# The one list of cell models (cell.model names them). A new model is a class of the cell
+# protocol and an entry here; "file" (a user's CellML through a generated kernel) is refused
+# until its path is registered under that name.
+CELL_MODELS = {"tt06": CellModelEntry(TT06, _tt06_parameters)}
+USER_MODEL = "file"   # cell.model for a user's CellML file (cell.file)
+
+
+def check_cell(cfg: RunConfig) -> type:
+    """The registered cell-model class of cfg.cell.model, after checking what the config asks
+    of it: one ConfigError naming the key for an unknown model (with the choices), a user's
+    file without a generated path, a cell type that is not one of the model's layers, or a
+    region setting a parameter the model lacks. Cheap (nothing is built)."""
+    c = cfg.cell
+    if c.model == USER_MODEL and USER_MODEL not in CELL_MODELS:
+        raise ConfigError(f"cell.model = {USER_MODEL!r} (a user's CellML model, cell.file = "
+                          f"{c.file!r}): not available yet -- the generated cell-model path is "
+                          f"not part of this version; registered models: "
+                          f"{', '.join(CELL_MODELS)}")
+    if c.model not in CELL_MODELS:
+        raise ConfigError(f"cell.model = {c.model!r}: unknown cell model; choices: "
+                          f"{', '.join(CELL_MODELS)}")
+    if c.model == USER_MODEL and not c.file:
+        raise ConfigError(f"cell.file: give the CellML file of cell.model = {USER_MODEL!r}")
+    if c.file and c.model != USER_MODEL:
+        raise ConfigError(f"cell.file = {c.file!r}: only read with cell.model = "
+                          f"{USER_MODEL!r} (cell.model is {c.model!r})")
+    model = CELL_MODELS[c.model].model
+    cell_type_code(model, c.cell_type, "cell.cell_type")
+    for i, r in enumerate(cfg.regions):
+        if r.cell_type is not None:
+            cell_type_code(model, r.cell_type, f"regions[{i}].cell_type")
+        for name in REGION_PARAMETERS:
+            if getattr(r, name) is not None and name not in model.region_fields:
+                raise ConfigError(f"regions[{i}].{name}: the {model.name} cell model has no "
+                                  f"per-point {name} (its region fields: "
+                                  f"{', '.join(model.region_fields) or 'none'})")
+    return model
+
+
+def cell_parameters(cfg: RunConfig):
+    """The parameter set of cfg.cell.model from the [cell] section."""
+    return CELL_MODELS[cfg.cell.model].parameters(cfg.cell)
 
 
 def build_ventricular_coordinates(cfg: RunConfig, geometry: Geometry):
@@ -211,15 +276,18 @@ def build_ventricular_coordinates(cfg: RunConfig, geometry: Geometry):
     return ventricular_coordinates(cfg, geometry) if needs_coordinates(cfg) else None
 
 
-def build_cell_model(cfg: RunConfig, Ve: fem.FunctionSpace, coordinates=None) -> TT06:
-    """TT06 at the owned DOFs of Ve, with Ko, f_ATP and the cell type of the regions
-    (`coordinates`: build_ventricular_coordinates, for regions placed in them)."""
+def build_cell_model(cfg: RunConfig, Ve: fem.FunctionSpace, coordinates=None):
+    """The cell model of cfg.cell.model at the owned DOFs of Ve, with the region fields (Ko,
+    f_ATP) and the cell type of the regions (`coordinates`: build_ventricular_coordinates, for
+    regions placed in them)."""
+    model = check_cell(cfg)
     n = Ve.dofmap.index_map.size_local
     fields = parameter_fields(cfg.cell, cfg.regions, Ve.tabulate_dof_coordinates()[:n],
-                              coordinates)
+                              coordinates, model=model)
     # The stretch for I_sac is set by the coupled step (lumped projection), not by the solver.
-    return TT06(n, params=cell_parameters(cfg), cell_type=fields["cell_type"], Ko=fields["Ko"],
-                f_atp=fields["f_atp"], sac=cfg.feedback.sac, stim_in_Ki=False)
+    return model(n, params=cell_parameters(cfg), cell_type=fields["cell_type"],
+                 **{f: fields[f] for f in model.region_fields}, sac=cfg.feedback.sac,
+                 stim_in_Ki=False)
 
 
 def build_active_model(cfg: RunConfig, num_points: int):
@@ -304,7 +372,7 @@ def build_mechanics(cfg: RunConfig, tissue: Tissue, electrics: MonodomainSolver,
         Ve_vec = fem.functionspace(Ve.mesh, ("Lagrange", 1, (dim,)))
     u_e = fem.Function(Ve_vec, name="displacement")
     cavity, cavity_load = build_cavity(cfg, tissue.mechanics, solver.u)
-    circulation = build_circulation(cfg, solver, cavity, cavity_load)
+    circulation = build_circulation(cfg, solver, cavity, cavity_load, curves)
     return MechanicsParts(
         solver=solver, tension_input=tension_input, to_mechanics=Transfer(Vm, Ve),
         to_electrics=Transfer(Ve_vec, solver.V), u_e=u_e, u_e_prev=fem.Function(Ve_vec),
@@ -324,24 +392,36 @@ def build_cavity(cfg: RunConfig, geometry: Geometry, u: fem.Function):
     return CavityVolume(geometry, u, endo=endo), (loads[0] if loads else None)
 
 
-def build_circulation(cfg: RunConfig, solver: MechanicsSolver, cavity, cavity_load):
-    """The cavity coupled to the closed-loop Windkessel ([circulation], emsolver/circulation),
-    or None for circulation.model = "none" (the pressure curves then load the cavity). The
-    loop starts from the unloaded cavity's volume at p = 0 and the configured p_ar, p_ven."""
+def _windkessel(c, V_lv: float) -> WindkesselCirculation:
+    """The closed-loop 3-element Windkessel (circulation/windkessel.py) from [circulation],
+    starting from the cavity volume V_lv and the configured p_ar, p_ven."""
+    params = WindkesselParameters(R_c=c.R_c, R_p=c.R_p, C_a=c.C_a, R_av=c.R_av, R_mv=c.R_mv,
+                                  C_ven=c.C_ven, V_ar0=c.V_ar0, V_ven0=c.V_ven0)
+    return WindkesselCirculation(ClosedLoopWindkessel(params, V_lv=V_lv, p_ar=c.p_ar,
+                                                      p_ven=c.p_ven))
+
+
+# circulation.model -> its 0-D model; "none" (no entry) leaves the cavity to its pressure curve
+CIRCULATION_MODELS = {"windkessel": _windkessel}
+
+
+def build_circulation(cfg: RunConfig, solver: MechanicsSolver, cavity, cavity_load,
+                      pressure_curves: tuple = ()) -> CoupledCirculation | None:
+    """The cavity coupled to the 0-D model CIRCULATION_MODELS[circulation.model] (the
+    mechanics step of mechanics_step.py), or None for circulation.model = "none" (the pressure
+    curves then load the cavity). The model starts from the unloaded cavity's volume at p = 0;
+    the other loads follow `pressure_curves`."""
     c = cfg.circulation
     if c.model == "none":
         return None
-    from .circulation import (CirculationCoupling, ClosedLoopWindkessel,
-                              VolumeConstrainedSolve, WindkesselParameters)
     if cavity is None or cavity_load is None:  # config validation refuses these first
         raise ValueError(f"circulation: no cavity on {c.cavity!r} with a pressure load")
-    params = WindkesselParameters(R_c=c.R_c, R_p=c.R_p, C_a=c.C_a, R_av=c.R_av, R_mv=c.R_mv,
-                                  C_ven=c.C_ven, V_ar0=c.V_ar0, V_ven0=c.V_ven0)
     solver.hold_pressure(cavity_load, 0.0)
-    loop = ClosedLoopWindkessel(params, V_lv=cavity(), p_ar=c.p_ar, p_ven=c.p_ven)
-    return CirculationCoupling(VolumeConstrainedSolve(solver, cavity, cavity_load,
-                                                      volume_rtol=c.volume_rtol,
-                                                      krylov=c.newton_krylov), loop)
+    V_lv = cavity()
+    model = CIRCULATION_MODELS[c.model](c, V_lv)
+    constrained = VolumeConstrainedSolve(solver, cavity, cavity_load, volume_rtol=c.volume_rtol,
+                                         krylov=c.newton_krylov)
+    return CoupledCirculation(constrained, model, pressure_curves, initial_volume=V_lv)
 
 
 def identity(cfg: RunConfig, comm: MPI.Comm | None = None) -> dict:
@@ -361,6 +441,7 @@ def identity(cfg: RunConfig, comm: MPI.Comm | None = None) -> dict:
 
 def build_parts(cfg: RunConfig, comm: MPI.Comm = MPI.COMM_WORLD) -> dict:
     """The keyword arguments of CoupledSolver for `cfg`."""
+    check_cell(cfg)   # before the meshes: a config error costs no compute
     share_cores_between_ranks()
     telemetry = Telemetry()
     tissue = build_tissue(cfg, comm)

@@ -129,9 +129,15 @@ class FibresConfig:
 
 @dataclass(frozen=True)
 class CellConfig:
-    model: str = _f("tt06", "ionic model", choices=("tt06",))
-    cell_type: str = _f("epi", "TT06 variant everywhere (regions may override)",
-                        choices=("epi", "endo", "M"))
+    # model and cell_type are checked against emsolver/build.py's CELL_MODELS registry (the one
+    # list of cell models) and the model's own layer names when the run is built
+    # (build.check_cell), not here: this schema sits below the models.
+    model: str = _f("tt06", "ionic model, a name in emsolver.build.CELL_MODELS (tt06: ten "
+                            "Tusscher-Panfilov 2006 + I_KATP + I_sac, the seed paper's)")
+    file: str = _f("", "a user's CellML model for a generated cell-model path (cell.model = "
+                       "\"file\"); not available yet")
+    cell_type: str = _f("epi", "layer everywhere (regions may override): one of the model's "
+                               "cell types (tt06: epi, endo, M); epi is the paper's tissue")
     Ko: float = _f(5.4, "mM, healthy extracellular K+", lo=0.0, lo_open=True)
     f_atp: float = _f(0.0, "fraction of open K_ATP channels (0.005 = the paper's 0.5 %)",
                       lo=0.0, hi=1.0)

@@ -1,20 +1,23 @@
 """The coupled electro-mechanical solver: the splitting loop of the seed paper, section 4.
 
 One time step t^n -> t^{n+1}:
-  (1a) cell ODEs (TT06 + I_KATP [+ I_sac]) to n+1 with v^n; Land active tension from Ca_i^{n+1},
-       lambda^n and dlambda/dt^n, at the electrical DOFs;
-  (1b) T_A -> mechanics mesh; Newton (SNES) for u^{n+1}; u -> electrical mesh; lambda^{n+1},
+  (1a) cell ODEs (the cell model, emsolver/ionic) to n+1 with v^n; Land active tension from
+       Ca_i^{n+1}, lambda^n and dlambda/dt^n, at the electrical DOFs;
+  (1b) T_A -> mechanics mesh; the mechanics step for u^{n+1} (Newton; with a circulation the
+       cavity pressure its unknown too); u -> electrical mesh; lambda^{n+1},
        dlambda/dt = (lambda^{n+1} - lambda^n)/dt at the electrical DOFs;
   (2)  monodomain (KSP) -> v^{n+1}, with F^{n+1} in the conductivity (S2+) and the convective
        term (S4); I_sac (S3+) acts through the cell model's stretch field.
 
 `CoupledSolver` only steps: it receives built parts (the monodomain solver with its cell model,
 the active model and, optionally, the `MechanicsParts`); emsolver/build.py makes them from a
-RunConfig, tests and scripts may make them by hand.
+RunConfig, tests and scripts may make them by hand. It names no cell model (it reads the cell
+protocol of emsolver/ionic/base.py) and no kind of mechanics (the mechanics step is one object,
+emsolver/mechanics_step.py).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import ufl
@@ -25,17 +28,15 @@ from forms.kinematics import deformation_gradient, fibre_stretch
 
 from . import jit
 from .active_stress import ImplicitLandTension
-from .ionic.tt06 import STATE_NAMES
 from .mechanics import MechanicsSolver
+from .mechanics_step import MechanicsStep, mechanics_step
 from .monodomain import MonodomainSolver
 from .state import prefixed, restore, snapshot
 from .telemetry import Telemetry
 from .transfer import Transfer
 
-__all__ = ["CAI", "CoupledSolver", "FibreStretch", "MechanicsParts", "SimulationDiverged",
+__all__ = ["CoupledSolver", "FibreStretch", "MechanicsParts", "SimulationDiverged",
            "share_cores_between_ranks"]
-
-CAI = STATE_NAMES.index("Ca_i")
 
 
 class SimulationDiverged(RuntimeError):
@@ -87,9 +88,11 @@ class MechanicsParts:
                    before each solve (cavity.pressure_curve);
     cavity:        the cavity volume V(u) (cavity.CavityVolume), or None; computed after each
                    solve with the pressure of load `cavity_load` (None: no pressure, p = 0).
-    circulation:   the cavity coupled to a 0-D circulation (circulation.CirculationCoupling),
+    circulation:   the cavity coupled to a 0-D circulation (mechanics_step.CoupledCirculation),
                    or None: then the mechanics solve is volume-constrained, the cavity load's
-                   pressure its unknown (its curve unused), and pv.csv gets the loop's columns.
+                   pressure its unknown (its curve unused), and pv.csv gets the model's columns.
+    step:          (derived) the MechanicsStep the loop advances: the circulation, or with a
+                   cavity the prescribed-pressure step, else the plain one (mechanics_step.py).
     """
     solver: MechanicsSolver
     tension_input: fem.Function
@@ -104,6 +107,11 @@ class MechanicsParts:
     cavity: object | None = None
     cavity_load: int | None = None
     circulation: object | None = None
+    step: MechanicsStep = field(init=False)
+
+    def __post_init__(self):
+        self.step = mechanics_step(self.solver, self.pressure_curves, self.cavity,
+                                   self.cavity_load, self.circulation)
 
 
 def share_cores_between_ranks() -> None:
@@ -175,20 +183,14 @@ class CoupledSolver:
         t = self.t
         with tel.phase("ode"):
             self.electrics.ode_step(t, dt)                                    # (1a)
-            self.active.step(dt, self.cell.states[CAI], self.lam, self.dlam)
+            self.active.step(dt, self.cell.states[self.cell.calcium_index], self.lam,
+                             self.dlam)
         if self.mechanics is not None and self.n % self.mechanics_every == 0:
             k, m = self.mechanics_every, self.parts
             with tel.phase("transfer"):
                 self._hand_over_tension()
             with tel.phase("mechanics"):                                      # (1b)
-                for i, (p, curve) in enumerate(zip(self.mechanics.pressures,
-                                                   m.pressure_curves)):
-                    if m.circulation is None or i != m.cavity_load:
-                        p.value = curve(t + dt)
-                if m.circulation is None:
-                    info = self.mechanics.solve(t=t + dt, step=self.n + 1)
-                else:   # the cavity pressure is the unknown: V(u) = V_0D(p)
-                    info = m.circulation.step(k * dt, t=t + dt, step=self.n + 1)
+                info = m.step.advance(t + dt, k * dt, self.n + 1)
                 tel.count("newton_its", info.iterations)
                 tel.count("jacobian_builds", info.jacobian_builds)
                 tel.count("krylov_its", info.krylov_iterations)
@@ -203,11 +205,10 @@ class CoupledSolver:
                 self.cell.stretch[:] = lam_new
                 # (a no-op unless the monodomain sees the deformation: S2 and above)
                 self.electrics.set_deformation(self.u_e, self.u_e_prev, k * dt)
-            if m.circulation is not None:
-                self.pressure_volume = tuple(m.circulation.record(t + dt))
-            elif m.cavity is not None:
-                with tel.phase("output"):
-                    self.pressure_volume = (t + dt, self.cavity_pressure(), m.cavity())
+            with tel.phase("output"):
+                row = m.step.record(t + dt)
+            if row is not None:
+                self.pressure_volume = tuple(row)
         with tel.phase("pde"):
             self.electrics.pde_step(t, dt)                                    # (2)
         self.n += 1
@@ -215,22 +216,13 @@ class CoupledSolver:
 
     @property
     def pressure_volume_columns(self) -> tuple[str, ...]:
-        """The names of pressure_volume's entries (pv.csv's header)."""
-        if self.parts is not None and self.parts.circulation is not None:
-            return tuple(self.parts.circulation.COLUMNS)
-        return ("t", "p_kPa", "V_mL")
+        """The names of pressure_volume's entries (pv.csv's header); () where the mechanics
+        records nothing (no mechanics, or no cavity)."""
+        return () if self.parts is None else tuple(self.parts.step.columns)
 
     def initial_pressure_volume(self) -> tuple:
         """The pv.csv row of the current state before any step (the undeformed cavity)."""
-        m = self.parts
-        if m.circulation is not None:
-            return tuple(m.circulation.record(self.t))
-        return (self.t, self.cavity_pressure(), m.cavity())
-
-    def cavity_pressure(self) -> float:
-        """The cavity load's current pressure [kPa] (0 without one)."""
-        k = self.parts.cavity_load if self.parts is not None else None
-        return 0.0 if k is None else float(self.mechanics.pressures[k].value)
+        return tuple(self.parts.step.record(self.t))
 
     def _hand_over_tension(self) -> None:
         """Active tension at the electrical DOFs (output) and XB or T_A to the mechanics."""
@@ -258,8 +250,7 @@ class CoupledSolver:
             out |= prefixed("mechanics", self.mechanics.state())
             if self.implicit is not None:
                 out |= prefixed("tension", self.implicit.state())
-            if self.parts.circulation is not None:
-                out |= prefixed("circulation", self.parts.circulation.state())
+            out |= self.parts.step.state()   # a circulation's: circulation.*
         return out
 
     def _parts(self) -> list:
@@ -268,8 +259,7 @@ class CoupledSolver:
             parts.append(self.mechanics)
             if self.implicit is not None:
                 parts.append(self.implicit)
-            if self.parts.circulation is not None:
-                parts.append(self.parts.circulation)
+            parts.append(self.parts.step)
         return parts
 
     def invalidate(self) -> None:

@@ -11,12 +11,25 @@ from __future__ import annotations
 
 import numpy as np
 
-from .config import VENTRICULAR_REGION_SHAPES, CellConfig, RegionConfig
+from .config import VENTRICULAR_REGION_SHAPES, CellConfig, ConfigError, RegionConfig
 from .shapes import Ball, Box, smoothstep
 
-__all__ = ["CELL_TYPES", "indicator", "parameter_fields", "smoothstep"]
+__all__ = ["REGION_PARAMETERS", "cell_type_code", "indicator", "parameter_fields",
+           "smoothstep"]
 
-CELL_TYPES = {"epi": 0, "endo": 1, "M": 2}
+# The per-point parameters a [[regions]] entry can set (RegionConfig's and CellConfig's keys of
+# those names); the cell model says which of them it has (its region_fields).
+REGION_PARAMETERS = ("Ko", "f_atp")
+
+
+def cell_type_code(model, name: str, key: str) -> int:
+    """The int8 code of layer `name` in the cell model (class or instance) `model`: the index
+    in its cell_type_names; a ConfigError naming `key` and the model's layers otherwise."""
+    names = tuple(model.cell_type_names)
+    if name not in names:
+        raise ConfigError(f"{key} = {name!r}: not a cell type of the {model.name} cell model "
+                          f"(its cell types: {', '.join(names)})")
+    return names.index(name)
 
 
 def indicator(region: RegionConfig, x: np.ndarray, coordinates=None, sample=None) -> np.ndarray:
@@ -39,27 +52,28 @@ def indicator(region: RegionConfig, x: np.ndarray, coordinates=None, sample=None
     return shape.smooth_indicator(x, region.width)
 
 
-def parameter_fields(cell: CellConfig, regions, x: np.ndarray,
-                     coordinates=None) -> dict[str, np.ndarray]:
-    """Ko, f_atp (float64) and cell_type (int8) at points x; later regions override earlier.
-    `coordinates`: the ventricular coordinates, for regions placed in them.
+def parameter_fields(cell: CellConfig, regions, x: np.ndarray, coordinates=None, *,
+                     model) -> dict[str, np.ndarray]:
+    """The cell model's region fields (float64; e.g. Ko, f_atp) and cell_type (int8 codes of
+    its cell_type_names) at points x; later regions override earlier. `model`: the cell-model
+    class (or an instance; base.CellModel's region_fields and cell_type_names); `coordinates`:
+    the ventricular coordinates, for regions placed in them.
 
     The cell type cannot be blended: a point takes the region's type where membership >= 1/2.
     """
     n = len(x)
-    ko = np.full(n, cell.Ko)
-    fatp = np.full(n, cell.f_atp)
-    ctype = np.full(n, CELL_TYPES[cell.cell_type], dtype=np.int8)
+    fields = {name: np.full(n, getattr(cell, name)) for name in model.region_fields}
+    ctype = np.full(n, cell_type_code(model, cell.cell_type, "cell.cell_type"), dtype=np.int8)
     sample = None
     if coordinates is not None and any(r.shape in VENTRICULAR_REGION_SHAPES for r in regions):
         from .ventricular.indicators import sample as sample_at
         sample = sample_at(coordinates, x)
-    for r in regions:
+    for i, r in enumerate(regions):
         h = indicator(r, x, coordinates, sample)
-        if r.Ko is not None:
-            ko += h * (r.Ko - ko)
-        if r.f_atp is not None:
-            fatp += h * (r.f_atp - fatp)
+        for name, values in fields.items():
+            inside = getattr(r, name)
+            if inside is not None:
+                values += h * (inside - values)
         if r.cell_type is not None:
-            ctype[h >= 0.5] = CELL_TYPES[r.cell_type]
-    return {"Ko": ko, "f_atp": fatp, "cell_type": ctype}
+            ctype[h >= 0.5] = cell_type_code(model, r.cell_type, f"regions[{i}].cell_type")
+    return fields | {"cell_type": ctype}

@@ -28,9 +28,9 @@ import numpy as np
 from dolfinx import fem
 from mpi4py import MPI
 
-from .build import build_parts
+from .build import build_parts, check_cell
 from .config import RunConfig, to_dict, to_toml
-from .coupled import CAI, CoupledSolver, SimulationDiverged
+from .coupled import CoupledSolver, SimulationDiverged
 from .iohelpers import (CsvAppender, VTXOutput, atomic_write_json, atomic_write_text,
                         write_dof_npz)
 from .log import logger
@@ -80,6 +80,7 @@ def run_case(cfg: RunConfig, outdir: str | Path, comm: MPI.Comm = MPI.COMM_WORLD
     logging is set up, as the command line does)."""
     from .checkpoint import load_checkpoint, save_checkpoint
 
+    check_cell(cfg)   # a cell model or layer the registry lacks: one ConfigError, nothing written
     outdir = Path(outdir)
     ckpt = outdir / "checkpoint"
     if restart and not comm.bcast((ckpt / "checkpoint.json").is_file() if comm.rank == 0
@@ -116,8 +117,10 @@ def run_case(cfg: RunConfig, outdir: str | Path, comm: MPI.Comm = MPI.COMM_WORLD
             prepace_cells(solver, c.prepace_beats, c.prepace_bcl, c.prepace_dt)
         maps = ActivationMaps(n, v_rest=v.x.array[:n].copy())
         with tel.phase("output"):
-            write_dof_npz(outdir / "fields.npz", solver.Ve, comm, Ko=solver.cell.Ko,
-                          f_atp=solver.cell.f_atp, cell_type=solver.cell.cell_type.astype(float))
+            cell = solver.cell   # its region fields (e.g. Ko, f_atp) and layer codes
+            write_dof_npz(outdir / "fields.npz", solver.Ve, comm,
+                          **{f: getattr(cell, f) for f in cell.region_fields},
+                          cell_type=cell.cell_type.astype(float))
             if cfg.dim == 3:   # the nodes and cells the surface pictures draw maps.npz on
                 _snapshot(solver, outdir / "mesh.npz")
     solver.check_finite()  # a NaN in the initial (or restarted) state stops before any step
@@ -127,7 +130,7 @@ def run_case(cfg: RunConfig, outdir: str | Path, comm: MPI.Comm = MPI.COMM_WORLD
     # the probed fields, by their names in the solver's state (read at each sample)
     state = solver.state
     fields = {"v": state()["electrics.v"],
-              "Ca_i": (solver.Ve, lambda: state()["cell.states"][CAI])}
+              "Ca_i": (solver.Ve, lambda: state()["cell.states"][solver.cell.calcium_index])}
     if solver.mechanics is not None:
         fields |= {"T_A": state()["T_A"], "lambda": (solver.Ve, lambda: state()["lambda"]),
                    "dlambda_dt": (solver.Ve, lambda: state()["dlambda_dt"])}
@@ -135,7 +138,7 @@ def run_case(cfg: RunConfig, outdir: str | Path, comm: MPI.Comm = MPI.COMM_WORLD
                          comm=comm, mode=mode, t_max=t_max)
     ecg, ecg_csv = _make_ecg(solver, cfg, outdir, comm, mode, t_max)
     pv_csv, last_pv = None, None
-    if solver.parts is not None and solver.parts.cavity is not None:
+    if solver.pressure_volume_columns:   # a ventricle's cavity (and circulation)
         pv_csv = CsvAppender(outdir / "pv.csv", list(solver.pressure_volume_columns), comm,
                              mode=mode, t_max=t_max)
         if not restart:   # the undeformed cavity

@@ -11,6 +11,7 @@ from mpi4py import MPI
 from conftest import REPO
 from emsolver.config import CellConfig, ConfigError, RegionConfig, config_from_dict
 from emsolver.geometry.lv_ellipsoid import LVEllipsoid, lv_ellipsoid
+from emsolver.ionic.tt06 import TT06
 from emsolver.regions import indicator, parameter_fields
 from emsolver.ventricular import aha
 from emsolver.ventricular.coordinates import EllipsoidCoordinates, marker_nodes
@@ -104,7 +105,7 @@ def test_lad_territory_field_and_segment_partition():
                                                                   lc + 1.5 * third,
                                                                   lc + 0.5 * third]),
                                    np.array([180.0, -120.0, 180.0]))])
-    ko = parameter_fields(CellConfig(Ko=5.4), [lad], x, COORDS)["Ko"]
+    ko = parameter_fields(CellConfig(Ko=5.4), [lad], x, COORDS, model=TT06)["Ko"]
     np.testing.assert_allclose(ko[:5], 12.0, atol=1e-12)
     np.testing.assert_allclose(ko[5:], 5.4, atol=1e-12)
     # partition of unity on random wall points
@@ -286,7 +287,7 @@ def test_lad_territory_from_a_mesh_file_matches_the_ellipsoid(tmp_shared, comm):
     assert comm.allreduce(int(np.sum(~clear))) < 0.05 * comm.allreduce(n)
     assert comm.allreduce(int(np.sum(seg_mesh[clear] != seg_exact[clear]))) == 0
     assert set(np.concatenate(comm.allgather(seg_mesh))) == set(range(1, 18))
-    ko = parameter_fields(CellConfig(), cfg.regions, x, coords)["Ko"]
+    ko = parameter_fields(CellConfig(), cfg.regions, x, coords, model=TT06)["Ko"]
     lad = cfg.regions[0]
     # the same field, but on the long axis (phi undefined: the endocardial apex node, on the
     # cap's edge) where it is the sectors' share of the circle to ~1e-4 (indicators.py)

@@ -21,7 +21,6 @@ from mpi4py import MPI
 
 import adios4dolfinx
 from emsolver.checkpoint import load_checkpoint, read_checkpoint_meta, save_checkpoint
-from emsolver.coupled import CAI
 from emsolver.maps import ActivationMaps
 
 from test_coupled import tiny
@@ -176,7 +175,7 @@ def _sorted_rows(V, values, comm):
 
 def _global_state(s, maps):
     n, comm = s.n_owned, s.comm
-    per_dof = {"v": s.electrics.v.x.array[:n], "Ca_i": s.cell.states[CAI],
+    per_dof = {"v": s.electrics.v.x.array[:n], "Ca_i": s.cell.states[s.cell.calcium_index],
                "cell": s.cell.states.T, "active": s.active.states.T, "lambda": s.lam,
                "dlambda_dt": s.dlam, "AT": maps.at}
     out = {}

@@ -37,7 +37,6 @@ BAD = [
     (["case.t_end=0.01", "case.dt=0.05"], "case.dt"),
     (["case.scenario=S5"], "case.scenario"),
     (["case.mechanics_every=0"], "case.mechanics_every"),
-    (["cell.cell_type=purkinje"], "cell.cell_type"),
     (["cell.Ko=-1"], "cell.Ko"),
     (["cell.f_atp=1.5"], "cell.f_atp"),
     (["electrics.sigma_l=0"], "electrics.sigma_l"),

@@ -14,7 +14,7 @@ from petsc4py import PETSc
 
 from emsolver.build import build_solver
 from emsolver.config import load_config
-from emsolver.coupled import CAI, CoupledSolver
+from emsolver.coupled import CoupledSolver
 from emsolver.ionic.tt06 import TT06
 from emsolver.maps import ActivationMaps, offline
 from emsolver.monodomain import Feedback, MonodomainParameters, MonodomainSolver, SolverOptions
@@ -146,9 +146,9 @@ def test_parallel_run_equals_serial_run():
     par, pmaps, _ = _run_tiny(MPI.COMM_WORLD, nsteps)
     ser, smaps, _ = _run_tiny(MPI.COMM_SELF, nsteps)
     got = _gather_sorted(par, par.electrics.v.x.array[: par.n_owned], par.lam,
-                         par.cell.states[CAI], pmaps.at)
+                         par.cell.states[par.cell.calcium_index], pmaps.at)
     ref = _gather_sorted(ser, ser.electrics.v.x.array[: ser.n_owned], ser.lam,
-                         ser.cell.states[CAI], smaps.at)
+                         ser.cell.states[ser.cell.calcium_index], smaps.at)
     names = ["v", "lambda", "Ca_i", "AT"]
     for name, g, r in zip(names, got, ref):
         # Solver tolerances: KSP rtol 1e-12, SNES rtol 1e-11; maps are linear in v.

@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 from mpi4py import MPI
 
-from emsolver.coupled import CAI
 from emsolver.ionic.tt06 import TT06
 from emsolver.prepace import F_ATP_QUANTUM, KO_QUANTUM, prepace_cells
+
+CAI = TT06.calcium_index
 
 pytestmark = pytest.mark.skipif(MPI.COMM_WORLD.size > 1, reason="serial: a cell model alone")
 

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from emsolver.config import CellConfig, RegionConfig
+from emsolver.ionic.tt06 import TT06
 from emsolver.regions import indicator, parameter_fields, smoothstep
 
 pytestmark = pytest.mark.serial
@@ -26,7 +27,7 @@ def test_box_field_values_and_width():
     r = RegionConfig("box", (0.1563, 0.1563), (0.25, 0.25), width=0.02, Ko=20.0)
     x = np.linspace(0, 1, 100001)
     pts = np.column_stack([x, np.full_like(x, 0.2)])
-    f = parameter_fields(CellConfig(Ko=5.4), [r], pts)["Ko"]
+    f = parameter_fields(CellConfig(Ko=5.4), [r], pts, model=TT06)["Ko"]
     assert f[np.argmin(abs(x - 0.1875))] == pytest.approx(20.0)   # M1, inside
     assert f[np.argmin(abs(x - 0.5))] == pytest.approx(5.4)       # M2, healthy
     ramp = (f > 5.4 + 1e-9) & (f < 20.0 - 1e-9)
@@ -41,7 +42,7 @@ def test_ball_and_override_order():
     ball = RegionConfig("ball", center=(0.5, 0.5), radius=0.1, width=0.0, f_atp=0.005)
     box = RegionConfig("box", (0.45, 0.45), (0.55, 0.55), width=0.0, f_atp=0.003, cell_type="M")
     pts = np.array([[0.5, 0.5], [0.58, 0.5], [0.7, 0.5]])
-    f = parameter_fields(CellConfig(), [ball, box], pts)
+    f = parameter_fields(CellConfig(), [ball, box], pts, model=TT06)
     assert list(f["f_atp"]) == [0.003, 0.005, 0.0]
     assert list(f["cell_type"]) == [2, 0, 0]
     assert indicator(ball, pts).tolist() == [1.0, 1.0, 0.0]

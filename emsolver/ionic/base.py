@@ -12,8 +12,32 @@ import numpy as np
 
 
 class CellModel(Protocol):
+    """What the tissue solver, pre-pacing, the outputs and the regions read from a cell model
+    (emsolver/build.py's CELL_MODELS registers the classes; coupled.py, prepace.py, run.py and
+    regions.py name none of them).
+
+    Class attributes (read before a model is built, e.g. to check a config):
+      name             the registry name ("tt06");
+      calcium_index    the row of `states` holding Ca_i in mM (what the active model reads);
+      cell_type_names  the layer names: code k of the int8 `cell_type` array means
+                       cell_type_names[k];
+      region_fields    the per-point parameter arrays an ischemic region sets, by attribute
+                       name (1-D float64 of length num_points, written in place), e.g. Ko, f_atp.
+    Per point: `cell_type` (int8 codes), the region fields, `stretch` (fibre stretch lambda for
+    a stretch-activated current, written each mechanics step), and `params` (the model's
+    parameter set). The constructor takes
+        cls(num_points, params=..., cell_type=..., <region field>=..., sac=..., stim_in_Ki=...)
+    (pre-pacing builds single cells of the tissue's class so).
+    """
+    name: str
+    calcium_index: int
+    cell_type_names: tuple[str, ...]
+    region_fields: tuple[str, ...]
     states: np.ndarray          # (num_states, num_points), row 0 = V [mV]
     state_names: tuple[str, ...]
+    cell_type: np.ndarray       # int8 codes into cell_type_names
+    stretch: np.ndarray         # lambda at every point
+    params: object
 
     @property
     def num_points(self) -> int: ...
@@ -28,6 +52,13 @@ class CellModel(Protocol):
     def ionic_current(self, v: np.ndarray, out: np.ndarray) -> None:
         """I_ion(v, states) [uA/uF] at every point, states unchanged."""
 
+    def pace(self, dt: float, nsteps: int, bcl: float = 1000.0, stim_start: float = 0.0,
+             stim_duration: float = 1.0, stim_amplitude: float = -52.0, t_start: float = 0.0,
+             record_every: int = 0) -> np.ndarray | None:
+        """nsteps of step_godunov under a periodic stimulus (on while stim_start <= t mod bcl
+        <= stim_start + stim_duration [uA/uF]); with record_every > 0 the states every
+        record_every steps, shape (ceil(nsteps/record_every), num_states, num_points)."""
+
     # the state protocol of emsolver/state.py
     def state(self) -> dict[str, np.ndarray]: ...
 
@@ -41,7 +72,8 @@ class ActiveModel(Protocol):
     state_names: tuple[str, ...]
 
     def step(self, dt: float, cai: np.ndarray, lam: np.ndarray, dlam_dt: np.ndarray) -> None:
-        """Advance to n+1 with Ca_i [mM, TT06 units], fibre stretch lambda and dlambda/dt [1/ms]."""
+        """Advance to n+1 with Ca_i [mM] (the cell model's states[calcium_index]), fibre
+        stretch lambda and dlambda/dt [1/ms]."""
 
     def tension(self, lam: np.ndarray, out: np.ndarray) -> None:
         """Active tension T_A [kPa] at every point from the current states."""

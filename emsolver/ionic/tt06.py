@@ -713,7 +713,12 @@ class TT06:
     or "rush_larsen" (generalized Rush-Larsen at the old states, fenicsx-beat's scheme:
     _grl_v)."""
 
+    # the cell protocol (base.CellModel): what the tissue solver and the regions read
+    name = "tt06"
     state_names = STATE_NAMES
+    calcium_index = STATE_NAMES.index("Ca_i")
+    cell_type_names = CELL_TYPES
+    region_fields = ("Ko", "f_atp")
 
     def __init__(self, num_points: int, params: TT06Parameters | None = None,
                  cell_type="epi", Ko=5.4, f_atp=0.0, stretch=1.0, sac: bool = False,

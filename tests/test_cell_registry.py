@@ -1,0 +1,149 @@
+"""Cell models as parts (issue 28, item 1): the registry in emsolver/build.py, the cell protocol
+(emsolver/ionic/base.py) that the loop, pre-pacing, outputs and regions read, and the config
+errors for a model or layer the registry does not know."""
+import dataclasses
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from dolfinx import fem
+from mpi4py import MPI
+
+import emsolver.build as build
+from conftest import REPO
+from emsolver.build import CELL_MODELS, CellModelEntry, build_solver, check_cell
+from emsolver.config import ConfigError, load_config
+from emsolver.ionic.tt06 import TT06
+from emsolver.prepace import prepace_cells
+
+# a tiny box with a region that sets Ko, f_ATP and the cell type (S3: I_sac on)
+TINY = ["tissue.size=[0.2, 0.1]", "tissue.mech_cells=[4, 2]", "tissue.refinement=2",
+        "case.dt=0.1", "case.t_end=5", "case.scenario=S3", "cell.prepace_beats=0",
+        'stimuli=[{lower=[0.0, 0.0], upper=[0.025, 0.1], duration=1.0, amplitude=200000.0}]',
+        'probes=[{name="A", x=[0.1, 0.05]}]', "electrics.ksp_rtol=1e-12",
+        "mechanics.snes_rtol=1e-11"]
+ISCHEMIC = 'shape="box", lower=[0.1, 0.0], upper=[0.2, 0.1], width=0.02, Ko=9.0, f_atp=0.004'
+REGION = f"regions=[{{{ISCHEMIC}}}]"
+REGION_M = f'regions=[{{{ISCHEMIC}, cell_type="M"}}]'
+
+
+class Relabelled(TT06):
+    """TT06 registered under another name with other layer names: a model the loop has never
+    heard of, whose numerics are TT06's (code k is still TT06's layer k)."""
+    name = "relabelled"
+    cell_type_names = ("outer", "inner", "middle")
+
+
+class KoOnly(TT06):
+    """A model whose only region field is Ko."""
+    name = "ko_only"
+    region_fields = ("Ko",)
+
+
+@pytest.fixture
+def registered(monkeypatch):
+    """Relabelled and KoOnly in the registry for one test."""
+    params = CELL_MODELS["tt06"].parameters
+    monkeypatch.setitem(CELL_MODELS, "relabelled", CellModelEntry(Relabelled, params))
+    monkeypatch.setitem(CELL_MODELS, "ko_only", CellModelEntry(KoOnly, params))
+
+
+@pytest.mark.serial
+def test_every_entry_carries_the_cell_protocol():
+    """Name = registry key; Ca_i's row; layer codes; region fields as writable per-point
+    arrays; the constructor keywords pre-pacing and the builder use."""
+    assert "tt06" in CELL_MODELS and TT06.name == "tt06"
+    for key, entry in CELL_MODELS.items():
+        cls = entry.model
+        assert cls.name == key
+        assert cls.state_names[cls.calcium_index] == "Ca_i"
+        assert all(isinstance(n, str) for n in cls.cell_type_names) and cls.cell_type_names
+        n = 3
+        model = cls(n, params=entry.parameters(load_config(None).cell),
+                    cell_type=np.arange(n, dtype=np.int8) % len(cls.cell_type_names),
+                    **{f: np.full(n, 0.5) for f in cls.region_fields}, sac=True,
+                    stim_in_Ki=False)
+        assert model.cell_type.dtype == np.int8 and model.stretch.shape == (n,)
+        for f in cls.region_fields:
+            arr = getattr(model, f)
+            assert arr.dtype == np.float64 and arr.shape == (n,) and arr.flags.writeable
+        assert model.pace(0.02, 10) is None and np.isfinite(model.states).all()
+    assert TT06.cell_type_names == ("epi", "endo", "M") and TT06.region_fields == ("Ko", "f_atp")
+    # code k means cell_type_names[k]: the string and the code build the same cell
+    for k, layer in enumerate(TT06.cell_type_names):
+        assert np.array_equal(TT06(1, cell_type=layer).states,
+                              TT06(1, cell_type=np.array([k], np.int8)).states)
+
+
+@pytest.mark.serial
+@pytest.mark.parametrize("overrides, message", [
+    (["cell.model=torord2"], "cell.model = 'torord2': unknown cell model; choices: tt06"),
+    (["cell.model=file", "cell.file=my.cellml"], "not available yet"),
+    (["cell.file=my.cellml"], "cell.file = 'my.cellml': only read with cell.model = 'file'"),
+    (["cell.cell_type=purkinje"], "cell.cell_type = 'purkinje': not a cell type of the tt06"),
+])
+def test_a_model_or_layer_the_registry_lacks_is_one_config_error(overrides, message):
+    cfg = load_config(None, overrides)     # the schema takes any name: the registry decides
+    with pytest.raises(ConfigError) as e:
+        check_cell(cfg)
+    assert message in str(e.value)
+    with pytest.raises(ConfigError):       # and the builder checks first, before the meshes
+        build.build_parts(cfg)
+
+
+@pytest.mark.serial
+def test_layers_and_region_fields_are_the_models_own(registered):
+    """A region's cell type must be one of the model's layers; a region may set only the
+    fields the model has."""
+    ok = load_config(None, TINY + ["cell.model=relabelled", "cell.cell_type=inner", REGION])
+    assert check_cell(ok) is Relabelled
+    with pytest.raises(ConfigError, match=r"regions\[0\].cell_type = 'M': not a cell type of "
+                                          r"the relabelled cell model \(its cell types: outer, "
+                                          r"inner, middle\)"):
+        check_cell(load_config(None, TINY + ["cell.model=relabelled", "cell.cell_type=outer",
+                                             REGION_M]))
+    with pytest.raises(ConfigError, match=r"cell.cell_type = 'epi'"):   # the default: TT06's
+        check_cell(load_config(None, TINY + ["cell.model=relabelled"]))
+    with pytest.raises(ConfigError, match=r"regions\[0\].f_atp: the ko_only cell model has no "
+                                          r"per-point f_atp \(its region fields: Ko\)"):
+        check_cell(load_config(None, TINY + ["cell.model=ko_only", REGION]))
+
+
+@pytest.mark.serial
+def test_an_unknown_model_exits_2_from_the_command_line(tmp_path):
+    out = tmp_path / "run"
+    r = subprocess.run([sys.executable, "-m", "emsolver", "run", "--set", "cell.model=nosuch",
+                        "--output", str(out)], cwd=REPO, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 2
+    assert "cell.model = 'nosuch': unknown cell model; choices: tt06" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+    assert not out.exists()                # refused before anything is written
+
+
+def test_a_model_the_loop_never_named_runs_as_its_numerics(registered):
+    """Relabelled (TT06's kernels, other names) through the registry: the builder's regions,
+    pre-pacing and the coupled loop give TT06's states bit for bit, the layers mapped by name
+    (inner = endo, middle = M)."""
+    def run(model, inner, middle):
+        cfg = load_config(None, TINY + [f"cell.model={model}", f"cell.cell_type={inner}",
+                                        REGION_M])
+        # the region's layer by the model's name (RegionConfig's schema lists TT06's layers:
+        # set on the loaded config)
+        region = dataclasses.replace(cfg.regions[0], cell_type=middle)
+        s = build_solver(dataclasses.replace(cfg, regions=(region,)))
+        prepace_cells(s, 1, dt=0.05)
+        for _ in range(30):
+            s.step()
+        return s
+    ref, got = run("tt06", "endo", "M"), run("relabelled", "inner", "middle")
+    assert type(got.cell) is Relabelled and type(ref.cell) is TT06
+    assert set(np.unique(got.cell.cell_type)) == {1, 2}     # both layers are present
+    for f in ("Ko", "f_atp", "cell_type"):
+        assert np.array_equal(getattr(got.cell, f), getattr(ref.cell, f)), f
+    for name, want in ref.state().items():
+        have = got.state()[name]
+        have, want = (a.x.array if isinstance(a, fem.Function) else a for a in (have, want))
+        assert np.array_equal(have, want), name
+    assert MPI.COMM_WORLD.allreduce(float(ref.electrics.v.x.array.max()), MPI.MAX) > 0.0
