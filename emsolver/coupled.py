@@ -174,7 +174,8 @@ class CoupledSolver:
                 self._handed_row = active.state_names.index(self.implicit.input_state)
         self.t, self.n = 0.0, 0
         self._saved = None
-        # (t, p [kPa], V [mL]) of the cavity after the last mechanics solve (None: no cavity)
+        # the mechanics step's record after its last solve: (t, p [kPa], V [mL], ...) of the
+        # cavity, named by pressure_volume_columns (None: nothing recorded, e.g. no cavity)
         self.pressure_volume = None
 
     # ------------------------------------------------------------------------------ a step
@@ -205,10 +206,9 @@ class CoupledSolver:
                 self.cell.stretch[:] = lam_new
                 # (a no-op unless the monodomain sees the deformation: S2 and above)
                 self.electrics.set_deformation(self.u_e, self.u_e_prev, k * dt)
-            with tel.phase("output"):
-                row = m.step.record(t + dt)
-            if row is not None:
-                self.pressure_volume = tuple(row)
+            if m.step.columns:   # the cavity's pv.csv row (and the circulation's)
+                with tel.phase("output"):
+                    self.pressure_volume = tuple(m.step.record(t + dt))
         with tel.phase("pde"):
             self.electrics.pde_step(t, dt)                                    # (2)
         self.n += 1
