@@ -132,3 +132,18 @@ def test_a_new_zero_d_model_is_a_new_class():
     t, p, V, target = step.record(1.0)
     assert (t, p, target) == (1.0, info.pressure, V1)
     assert abs(V - V1) <= 1e-10 * V1
+
+
+@pytest.mark.serial
+def test_every_configurable_circulation_has_an_entry():
+    """circulation.model's names (config.CIRCULATION_MODELS) are build.CIRCULATION_MODELS's
+    entries and "none" (the cavity on its pressure curve); each entry makes a 0-D model of the
+    protocol whose first record is its initial state."""
+    from emsolver import build, config
+    assert set(config.CIRCULATION_MODELS) == set(build.CIRCULATION_MODELS) | {"none"}
+    for name, make in build.CIRCULATION_MODELS.items():
+        model = make(config.CirculationConfig(model=name), 2.5)
+        row = model.record()
+        assert len(row) == len(model.columns) and np.isfinite(row).all()
+        V, dV = model.volume(1.0, 0.5)
+        assert np.isfinite(V) and dV <= 0.0
