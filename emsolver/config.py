@@ -383,7 +383,8 @@ class RegionConfig:
                       lo=0.0)
     Ko: float | None = _f(None, "mM inside; None leaves Ko unchanged", lo=0.0, lo_open=True)
     f_atp: float | None = _f(None, "fraction inside (0.005 = 0.5 %)", lo=0.0, hi=1.0)
-    cell_type: str | None = _f(None, "TT06 variant inside", choices=("epi", "endo", "M", None))
+    cell_type: str | None = _f(None, "the cell model's layer inside (one of its cell_type_names, "
+                                     "checked against the model: TT06 epi / endo / M)")
     transmural: tuple[float, ...] = _f((0.0, 1.0), "ventricular/aha: [t_lo, t_hi], 0 endocardium "
                                                    ".. 1 epicardium; [0, 1] transmural, e.g. "
                                                    "[0, 0.5] subendocardial")
@@ -680,13 +681,14 @@ def load_config(path: str | Path | None = None, overrides: list[str] | tuple[str
 
 
 def _relative_to(data: dict, folder: Path) -> dict:
-    """The case file's geometry.path and fibres.path made absolute against its folder."""
+    """The case file's geometry.path, fibres.path and cell.file made absolute against its
+    folder."""
     data = _deepcopy(data)
-    for section in ("geometry", "fibres"):
+    for section, key in (("geometry", "path"), ("fibres", "path"), ("cell", "file")):
         table = data.get(section)
-        if isinstance(table, dict) and isinstance(table.get("path"), str) and table["path"]:
-            p = Path(table["path"]).expanduser()
-            table["path"] = str(p if p.is_absolute() else (folder / p).resolve())
+        if isinstance(table, dict) and isinstance(table.get(key), str) and table[key]:
+            p = Path(table[key]).expanduser()
+            table[key] = str(p if p.is_absolute() else (folder / p).resolve())
     return data
 
 
