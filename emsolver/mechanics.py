@@ -16,8 +16,10 @@ as for dolfinx.mesh.locate_entities_boundary, or an array of facet indices (a ta
 Robin springs (Spring, with an optional dashpot) on such parts. Units: lengths as the mesh (cm in emsolver,
 mm in the Land benchmark), stresses kPa.
 
-When Newton fails, the load (T_A and pressures) is re-applied from the last converged values
-in 2, 4, ... sub-steps; after `max_halvings` failed tries `MechanicsDivergence` is raised.
+When Newton fails, the load (T_A and pressures) is continued adaptively from the last converged
+values: a failed sub-step is retried from the last converged one at half the size, an easy one
+doubles the next; a sub-step below 2^-max_halvings of the load raises `MechanicsDivergence`
+(naming the load fraction reached).
 
 With `keep_unfolded=True` every Newton step is shortened (halved) until det F > 0 at all the
 forms' quadrature points of the trial state (`unfolding_step_length`, a PETSc line-search
@@ -98,6 +100,10 @@ DIRECT = {
 # same Newton iterates to the SNES tolerance. Not for saddle points (PETSc's LU does not pivot)
 # nor large 3-D systems (its fill grows faster than MUMPS'). 0 turns it off.
 SERIAL_LU_MAX_UNKNOWNS = 5000
+
+# A load sub-step that converged in at most this many Newton iterations doubles the next one
+# (adaptive continuation in MechanicsSolver.solve)
+EASY_ITERATIONS = 5
 
 # --------------------------------------------------------------------------------------------
 # Boundary condition and load specifications
@@ -471,6 +477,7 @@ class MechanicsSolver:
         # states of the unknown (u, or (u, p) when mixed); _u_last (the last converged one)
         # is made with the forms, which read it (the dashpots)
         self._u_hist = fem.Function(self._w.function_space)  # converged one solve before
+        self._u_sub = fem.Function(self._w.function_space)   # the last converged sub-step
         self._hist_valid = False
         self.snes = self._create_snes(petsc_options)
 
@@ -671,31 +678,44 @@ class MechanicsSolver:
         self.begin_loads()
         w = self._w   # the unknown: u itself, or (u, p) when mixed
         iterations, builds, krylov = 0, self.jacobian_builds, self.krylov_iterations
-        for halving in range(self.max_halvings + 1):
-            n = 2 ** halving
-            w.x.array[:] = self._u_last.x.array
-            if halving == 0 and self.extrapolate and self._hist_valid:
-                # linear predictor u^n + (u^n - u^{n-1}): its residual is second order in the
-                # step, so Newton starts ~100x closer than from u^n
-                w.x.array[:] += self._u_last.x.array - self._u_hist.x.array
-            for k in range(1, n + 1):
-                self._s.value = k / n
-                reason, its = self._newton()
-                iterations += its
-                if reason <= 0:
-                    break
+        w.x.array[:] = self._u_last.x.array
+        if self.extrapolate and self._hist_valid:
+            # linear predictor u^n + (u^n - u^{n-1}): its residual is second order in the
+            # step, so Newton starts ~100x closer than from u^n
+            w.x.array[:] += self._u_last.x.array - self._u_hist.x.array
+        # Adaptive continuation in the load fraction s (0 -> 1): a failed sub-step is retried
+        # from the last converged one at half the size, down to 2^-max_halvings; a sub-step
+        # that took at most EASY_ITERATIONS Newton iterations doubles the next one.
+        done, ds, substeps = 0.0, 1.0, 0
+        smallest = 2.0 ** -self.max_halvings
+        while True:
+            trial = 1.0 if done + ds >= 1.0 - 1e-12 else done + ds
+            self._s.value = trial
+            reason, its = self._newton()
+            iterations += its
             if reason > 0:
-                self.accept_loads()
-                fnorms, _ = self.snes.getConvergenceHistory()
-                return SolveInfo(iterations, reason, _reason_name(reason), n,
-                                 tuple(float(f) for f in fnorms),
-                                 self.jacobian_builds - builds,
-                                 self.krylov_iterations - krylov)
+                substeps += 1
+                done = trial
+                if done == 1.0:
+                    self.accept_loads()
+                    fnorms, _ = self.snes.getConvergenceHistory()
+                    return SolveInfo(iterations, reason, _reason_name(reason), substeps,
+                                     tuple(float(f) for f in fnorms),
+                                     self.jacobian_builds - builds,
+                                     self.krylov_iterations - krylov)
+                self._u_sub.x.array[:] = w.x.array
+                if its <= EASY_ITERATIONS:
+                    ds *= 2.0
+                continue
+            ds *= 0.5
+            if ds < smallest * (1.0 - 1e-12):
+                break
+            w.x.array[:] = (self._u_sub if done > 0.0 else self._u_last).x.array
         self.restart_loads()
         self._s.value = 1.0
         raise MechanicsDivergence(
             f"mechanics Newton diverged ({_reason_name(reason)}) at t={t}, step={step}, "
-            f"also with {2 ** self.max_halvings} load sub-steps")
+            f"at load fraction {done:.6g} with sub-steps down to {smallest:.3g} of the load")
 
     # -- public pieces of a Newton solve (used by circulation/constrained.py) ------------------
     @property

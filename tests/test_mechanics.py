@@ -421,3 +421,21 @@ def test_incompressible_bad_combinations_raise():
     with pytest.raises(ValueError, match="direct solve"):
         MechanicsSolver(unit_square(), material, fibre=(1, 0), sheet=(0, 1), degree=2,
                         petsc_options={"ksp_type": "gmres", "pc_type": "gamg"})
+
+
+def test_adaptive_continuation_grows_after_easy_steps_and_names_the_fraction_reached():
+    """A failed load step is retried from the last converged sub-step at half the size and an
+    easy sub-step doubles the next: with 4 Newton iterations a Newton solve the full T_A
+    fails and the solve finishes in fewer sub-steps than the smallest size would need; with 1
+    iteration it stops at the smallest sub-step, naming the load fraction it reached."""
+    Ta = 6.0
+    solver, _ = active_block(Ta, petsc_options={"snes_max_it": 4}, max_halvings=6)
+    info = solver.solve(t=1.0, step=1)
+    assert 1 < info.substeps < 2 ** 6
+    lam = active_equilibrium_stretch(Ta)
+    assert 1 + solver.displacement_at((1.0, 1.0))[0] == pytest.approx(lam, rel=HOMOGENEOUS_RTOL)
+    failing, _ = active_block(1e4, petsc_options={"snes_max_it": 1}, max_halvings=2)
+    with pytest.raises(MechanicsDivergence, match=r"at load fraction [0-9.e-]+ with sub-steps "
+                                                  r"down to 0.25 of the load"):
+        failing.solve(t=0.5, step=3)
+    assert np.all(failing.u.x.array == 0.0)
