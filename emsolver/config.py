@@ -283,8 +283,9 @@ class MechanicsConfig:
                             "GMRES + AMG with the rigid-body modes for p1/p2, FGMRES + a Schur "
                             "fieldsplit with the pressure mass matrix for taylor-hood; "
                             "emsolver/linear_solver.py) or auto: direct up to linear_crossover "
-                            "unknowns, where a factorisation is cheaper, iterative above, "
-                            "where it alone scales", choices=LINEAR_SOLVERS)
+                            "unknowns, where a factorisation is cheaper, iterative above for "
+                            "taylor-hood, where it alone scales (a stiff penalty slows AMG "
+                            "down: p1/p2 stay direct)", choices=LINEAR_SOLVERS)
     preconditioner: str = _f("gamg", "the multigrid of the displacement (block) in an iterative "
                              "solve: gamg (PETSc's smoothed aggregation, always built in) or "
                              "hypre (BoomerAMG, where PETSc has it)", choices=MECHANICS_AMG)

@@ -20,8 +20,8 @@ tight near it, so the Newton iterates converge as fast as with exact solves at a
 the Krylov work. The residual tolerance that decides convergence is the SNES's, as for the
 direct solver, so both give the same answer to the Newton tolerance.
 
-"auto" picks the direct solver up to `crossover` unknowns (global) and the iterative one above
-(benchmarks/bench_linear_solvers.py measures where they cost the same).
+"auto" picks the direct solver up to `crossover` unknowns (global) and, for Taylor-Hood, the
+iterative one above (benchmarks/bench_linear_solvers.py measures where they cost the same).
 """
 from __future__ import annotations
 
@@ -78,16 +78,20 @@ class LinearSolver:
             raise ValueError("preconditioner 'hypre' needs a PETSc built with hypre; this one "
                              "is not (use 'gamg')")
 
-    def resolved(self, unknowns: int) -> str:
-        """"direct" or "iterative" for a system of `unknowns` (global)."""
+    def resolved(self, unknowns: int, mixed: bool = True) -> str:
+        """"direct" or "iterative" for a system of `unknowns` (global). auto takes the
+        iterative path above the crossover for the mixed (Taylor-Hood) system only: AMG on a
+        penalty displacement slows down with the penalty's stiffness (62 -> 382 iterations per
+        Newton step from K/C = 3 to 100, benchmarks/RESULTS.md), so a penalty stays direct
+        unless "iterative" is asked for."""
         if self.kind != "auto":
             return self.kind
-        return "direct" if unknowns <= self.crossover else "iterative"
+        return "iterative" if mixed and unknowns > self.crossover else "direct"
 
     def petsc_options(self, unknowns: int, mixed: bool) -> dict:
         """The SNES options (un-prefixed) of the resolved kind; {} for direct (the solver's
         defaults are the direct ones)."""
-        if self.resolved(unknowns) == "direct":
+        if self.resolved(unknowns, mixed) == "direct":
             return dict(self.petsc)
         opts = {"ksp_type": "fgmres" if mixed else "gmres", "ksp_rtol": self.rtol,
                 "ksp_max_it": self.max_it, "ksp_gmres_restart": 100}

@@ -546,7 +546,7 @@ class MechanicsSolver:
         caller's petsc_options last; then what an iterative solve needs besides options."""
         n = self._A.getSize()[0]
         options = dict(DIRECT)
-        kind = self.linear_solver.resolved(n)
+        kind = self.linear_solver.resolved(n, self._mixed)
         if (kind == "direct" and self.mesh.comm.size == 1 and not self._mixed
                 and n <= SERIAL_LU_MAX_UNKNOWNS):
             options["pc_factor_mat_solver_type"] = "petsc"    # see SERIAL_LU_MAX_UNKNOWNS

@@ -47,6 +47,7 @@ def test_krylov_iterations_per_newton_step_stay_flat_under_refinement():
 def test_auto_switches_at_the_crossover():
     auto = LinearSolver("auto", crossover=1000)
     assert auto.resolved(1000) == "direct" and auto.resolved(1001) == "iterative"
+    assert auto.resolved(10 ** 6, mixed=False) == "direct"     # a penalty stays direct
     assert LinearSolver("iterative").resolved(10) == "iterative"
     assert auto.petsc_options(500, mixed=True) == {}
     opts = auto.petsc_options(5000, mixed=True)
