@@ -6,6 +6,7 @@ table, and fenicsx-pulse side by side on the same mesh.
     scripts/run python benchmarks/bench_lv.py --locking             # problem 2, 3 mm: P1/P2/TH
     scripts/run python benchmarks/bench_lv.py --pulse --problems 2 3 --mesh-sizes 3 2
     scripts/run python benchmarks/bench_lv.py --active-law seed --problems 3   # the other S_A
+    scripts/run python benchmarks/bench_lv.py --series --order 2    # on the curved mesh
 
 The case is emsolver/lv_benchmark.py (definitions, with the paper's sections). Outputs: the
 deformed z of the endocardial apex (0, 0, -17) and the epicardial apex (0, 0, -20) mm, and the
@@ -135,14 +136,19 @@ def run_pulse(problem: lvb.LVProblem, case: lvb.LVCase, load_steps: int, split: 
                         lvb.min_det_F(case, problem_p.u))
 
 
-def compare(problem, mesh_size, load_steps, with_pulse):
+def _curved(label, order):
+    return label + (" curved" if order == 2 else "")
+
+
+def compare(problem, mesh_size, load_steps, with_pulse, order=1):
     """emsolver (Taylor-Hood) and, where available, pulse (own, same) on one mesh."""
-    case = lvb.make_case(problem, mesh_size)
+    case = lvb.make_case(problem, mesh_size, order=order)
     try:
         ems = lvb.solve(problem, case=case, load_steps=load_steps)
-        row(ems, "emsolver TH P2-P1")
+        row(ems, _curved("emsolver TH P2-P1", order))
     except MechanicsDivergence as exc:
-        _print(f"{problem.name:<10} {'emsolver TH P2-P1':<24} {mesh_size:>5.2f}  failed: {exc}")
+        _print(f"{problem.name:<10} {_curved('emsolver TH P2-P1', order):<24} {mesh_size:>5.2f}"
+               f"  failed: {exc}")
         ems = None
     if not with_pulse:
         return
@@ -161,16 +167,17 @@ def compare(problem, mesh_size, load_steps, with_pulse):
                f"{res.solve_seconds / ems.solve_seconds:.2f}")
 
 
-def series(problems, mesh_sizes, load_steps, active_law):
+def series(problems, mesh_sizes, load_steps, active_law, order=1):
     """emsolver Taylor-Hood on a mesh sequence, with the observed order and the Richardson
     limit of the apex positions from the last three meshes (h ratios need not be constant)."""
     for problem in problems:
         results = []
         label = f"emsolver TH ({active_law})" if problem.active_tension else "emsolver TH"
+        label = _curved(label, order)
         for h in mesh_sizes:
             try:
                 res = lvb.solve(problem, h, load_steps=load_steps[problem.name],
-                                active_law=ACTIVE_LAWS[active_law])
+                                active_law=ACTIVE_LAWS[active_law], order=order)
             except MechanicsDivergence as exc:
                 _print(f"{problem.name:<10} {label:<24} {h:>5.2f}  failed: {exc}")
                 continue
@@ -206,12 +213,13 @@ def _richardson(h, z):
     return p, z[2] - c * h[2] ** p
 
 
-def locking(mesh_size, Ks, load_steps):
-    """Problem 2 at one mesh size: P1 and P2 with the penalty K (J - 1)^2 vs Taylor-Hood."""
+def locking(mesh_size, Ks, load_steps, order=1):
+    """Problem 2 at one mesh size: P1 and P2 with the penalty K (J - 1)^2 vs Taylor-Hood
+    (P1 left out on a curved mesh: its degree must reach the geometry's)."""
     problem = lvb.PROBLEM_2
-    case = lvb.make_case(problem, mesh_size)   # quadrature 4 for all (P1 needs only 2)
+    case = lvb.make_case(problem, mesh_size, order=order)   # quadrature 4 for all (P1: 2)
     for K in Ks:
-        for formulation in ("p1", "p2"):
+        for formulation in ("p1", "p2")[order - 1:]:
             try:
                 res = lvb.solve(problem, formulation=formulation, K=K, case=case,
                                 load_steps=load_steps)
@@ -238,6 +246,8 @@ def main(argv=None):
     ap.add_argument("--active-law", choices=sorted(ACTIVE_LAWS), default="land",
                     help="land: S_A = T_A f0 f0 (the paper); seed: sigma_A = T_A a a / J")
     ap.add_argument("--no-pulse", action="store_true")
+    ap.add_argument("--order", type=int, choices=[1, 2], default=1,
+                    help="geometry degree of the mesh: 1 straight, 2 curved (isoparametric)")
     a = ap.parse_args(argv)
     logging.getLogger("pulse").setLevel(logging.WARNING)
     logging.getLogger("scifem").setLevel(logging.WARNING)
@@ -256,16 +266,16 @@ def main(argv=None):
            + f"; {MPI.COMM_WORLD.size} rank(s); MUMPS LU; quadrature degree 4")
     header()
     if a.quick:
-        compare(lvb.PROBLEM_2, 3.0, steps["problem 2"], with_pulse)
+        compare(lvb.PROBLEM_2, 3.0, steps["problem 2"], with_pulse, a.order)
         return
     if a.series:
-        series(problems, a.mesh_sizes, steps, a.active_law)
+        series(problems, a.mesh_sizes, steps, a.active_law, a.order)
     if a.locking:
-        locking(a.locking_size, a.K, steps["problem 2"])
+        locking(a.locking_size, a.K, steps["problem 2"], a.order)
     if a.pulse:
         for problem in problems:
             for h in a.mesh_sizes:
-                compare(problem, h, steps[problem.name], with_pulse)
+                compare(problem, h, steps[problem.name], with_pulse, a.order)
     if not (a.series or a.locking or a.pulse):
         ap.print_help()
 

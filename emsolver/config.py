@@ -102,6 +102,12 @@ class GeometryConfig:
     z_base: float = _f(5.0, "mm; the base plane (the apex points to -z)")
     mesh_size: float = _f(3.0, "mm; gmsh's target edge length of the mechanics mesh (coarse: "
                                "Land's convergence study goes below 1 mm)", lo=0.0, lo_open=True)
+    order: int = _f(1, "geometry degree of the mechanics mesh: 1 = straight-sided tetrahedra "
+                       "(the cavity 3 % small at 3 mm, O(h^2)); 2 = curved, isoparametric "
+                       "(gmsh's second-order nodes on the ellipsoids, cavity and wall volumes "
+                       "O(h^4): benchmarks/RESULTS.md, Curved geometry). Needs a quadratic "
+                       "displacement (p2, taylor-hood). file: the order of the file's cells",
+                    choices=(1, 2))
     path: str = _f("", "file: the mesh, .xdmf (mesh + facet meshtags from dolfinx.io.XDMFFile) "
                        "or gmsh .msh (physical groups; names kept); relative to the case file")
     unit: str = _f("cm", "file: length unit of its coordinates (converted to cm)",
@@ -731,6 +737,7 @@ def _validate_tissue(cfg: RunConfig) -> None:
                         g.mesh_size)
         except ValueError as e:
             raise ConfigError(f"geometry: {e}") from None
+    _check_geometry_order(cfg)
     if g.kind == "file":
         _check_readable("geometry.path", g.path, folder=False)
         names = [m.name for m in g.markers]
@@ -749,6 +756,26 @@ def _validate_tissue(cfg: RunConfig) -> None:
                               "fenicsx-ldrb==0.1.18)")
     if f.kind == "file":
         _check_readable("fibres.path", f.path, folder=True)
+
+
+def _check_geometry_order(cfg: RunConfig) -> None:
+    """A curved (order 2) mechanics mesh: a ventricle, a quadratic displacement, a file gmsh
+    can refine (geometry/curved.py)."""
+    g, m = cfg.geometry, cfg.mechanics
+    if g.order == 1:
+        return
+    if g.kind == "box":
+        raise ConfigError(f"geometry.order = {g.order}: the box has flat sides (order 1); curved "
+                          "cells are for a ventricle (geometry.kind = lv_ellipsoid or file)")
+    if m.enabled and m.element == "p1":
+        raise ConfigError(f"geometry.order = {g.order} needs a displacement of degree >= "
+                          f"{g.order} (mechanics.element = p2 or taylor-hood): a P1 displacement "
+                          "cannot represent a rigid rotation of a curved mesh ((R - I) X is "
+                          "quadratic there), so it would strain the wall under rigid motion")
+    if g.kind == "file" and Path(g.path).suffix.lower() != ".msh":
+        raise ConfigError(f"geometry.order = {g.order} with geometry.path = {g.path!r}: a curved "
+                          "mesh from file must be a gmsh .msh with second-order cells (gmsh "
+                          "refines it into the electrical mesh through its nodes)")
 
 
 def _check_readable(key: str, path: str, folder: bool) -> None:

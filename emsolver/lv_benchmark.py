@@ -24,7 +24,9 @@ Discretisations (`FORMULATIONS`): "taylor-hood" (vector P2 displacement, P1 pres
 incompressible, the default), "p2" and "p1" (the volumetric penalty K (J - 1)^2 instead of
 J = 1: shows the locking of P1 tetrahedra; benchmarks/bench_lv.py --locking).
 
-The base and the endocardium are the geometry's BASE and ENDO facet markers.
+The base and the endocardium are the geometry's BASE and ENDO facet markers. `order = 2`
+solves on the curved (isoparametric quadratic) mesh of the same gmsh size
+(geometry/lv_ellipsoid.py), which needs a displacement of degree >= 2 ("taylor-hood", "p2").
 """
 from __future__ import annotations
 
@@ -96,25 +98,40 @@ class LVResult:
     endo_apex_z: float     # mm
     epi_apex_z: float      # mm
     volume: float          # deformed cavity volume, mm^3
-    volume0: float         # undeformed (faceted) cavity volume, mm^3
+    volume0: float         # undeformed cavity volume (faceted for order 1), mm^3
     newton: int
     solve_seconds: float
     min_det_F: float       # over the quadrature points: <= 0 means a folded (spurious) state
+    order: int = 1         # geometry degree of the mesh (2: curved)
 
 
 def make_case(problem: LVProblem, mesh_size: float = 3.0, degree: int = 2,
-              comm: MPI.Comm = MPI.COMM_WORLD, quadrature_degree: int | None = None) -> LVCase:
-    """Mesh the paper's ellipsoid (gmsh target edge `mesh_size` mm) and, for a problem with
-    fibres, Land's helix field in the quadrature space of the forms (unit vectors at the
-    points where the forms read them; a P1 field of a 180 degree turn through a wall one or
-    two cells thick would be far from unit between its nodes)."""
-    shape = LVEllipsoid(mesh_size=mesh_size)
+              comm: MPI.Comm = MPI.COMM_WORLD, quadrature_degree: int | None = None,
+              order: int = 1) -> LVCase:
+    """Mesh the paper's ellipsoid (gmsh target edge `mesh_size` mm, geometry degree `order`)
+    and, for a problem with fibres, Land's helix field in the quadrature space of the forms
+    (unit vectors at the points where the forms read them; a P1 field of a 180 degree turn
+    through a wall one or two cells thick would be far from unit between its nodes)."""
+    _check_order(degree, order)
+    shape = LVEllipsoid(mesh_size=mesh_size, order=order)
     geometry = lv_ellipsoid(shape, unit="mm", comm=comm)
     q = quadrature_degree if quadrature_degree is not None else 2 * degree
     micro = None
     if problem.helix is not None:
         micro = lv_rule(geometry, *problem.helix, space=("Quadrature", q), ellipsoid=shape)
     return LVCase(geometry, shape, q, micro)
+
+
+def _check_order(degree: int, order: int) -> None:
+    """The displacement degree must reach the geometry degree: a P1 displacement cannot
+    represent a rigid rotation (R - I) X of a curved (P2) mesh."""
+    if order not in (1, 2):
+        raise ValueError(f"LV benchmark: order must be 1 (straight) or 2 (curved), got {order!r}")
+    if degree < order:
+        raise ValueError(f"LV benchmark: a displacement of degree {degree} on a mesh of order "
+                         f"{order}: the displacement degree must be >= the geometry degree (a "
+                         "P1 displacement cannot move a curved mesh rigidly); use taylor-hood "
+                         "or p2")
 
 
 def _check_formulation(formulation):
@@ -129,6 +146,7 @@ def build_solver(problem: LVProblem, case: LVCase, formulation: str = "taylor-ho
     K (kPa): the penalty of "p2"/"p1"; active_law: default S_A = T_A f0 (x) f0 (Land 2015)."""
     _check_formulation(formulation)
     degree = FORMULATIONS[formulation]
+    _check_order(degree, case.shape.order)
     comp = Incompressible() if formulation == "taylor-hood" else VolumetricPenalty(K=K)
     active = None
     if problem.active_tension:
@@ -155,8 +173,9 @@ def apex_z(u: fem.Function) -> tuple[float, float]:
 
 def cavity_volume(case: LVCase, u: fem.Function) -> float:
     """Deformed cavity volume (mm^3): the endocardium closed by the (fixed) base plane.
-    The integrand (X + u) . cof(F) N is a polynomial of degree 2k for P_k displacements: the
-    forms' quadrature degree (2k) integrates it exactly."""
+    The integrand (X + u) . cof(F) N is a polynomial of degree 2k for P_k displacements (on a
+    curved P2 mesh too: in reference coordinates it is x . (dx/ds x dx/dt) with x = X + u of
+    degree 2): the forms' quadrature degree (2k) integrates it exactly."""
     g = case.geometry
     ds = ufl.Measure("ds", domain=g.mesh, subdomain_data=g.facet_tags,
                      metadata={"quadrature_degree": case.quadrature_degree})
@@ -186,14 +205,17 @@ def min_det_F(case: LVCase, u: fem.Function) -> float:
 
 def solve(problem: LVProblem, mesh_size: float = 3.0, formulation: str = "taylor-hood",
           K: float = 1.0e3, load_steps: int = 5, comm: MPI.Comm = MPI.COMM_WORLD,
-          case: LVCase | None = None, active_law=None, unfold: bool = True) -> LVResult:
+          case: LVCase | None = None, active_law=None, unfold: bool = True,
+          order: int = 1) -> LVResult:
     """Solve `problem` (module docstring) and return the benchmark outputs.
-    unfold: Newton steps shortened to keep det F > 0 (MechanicsSolver's keep_unfolded)."""
+    unfold: Newton steps shortened to keep det F > 0 (MechanicsSolver's keep_unfolded).
+    order: the geometry degree of the mesh made when no `case` is given."""
     if not (isinstance(load_steps, int) and load_steps >= 1):
         raise ValueError(f"LV benchmark: load_steps must be an integer >= 1, got {load_steps!r}")
     _check_formulation(formulation)
     degree = FORMULATIONS[formulation]
-    case = case if case is not None else make_case(problem, mesh_size, degree, comm)
+    case = case if case is not None else make_case(problem, mesh_size, degree, comm,
+                                                   order=order)
     solver, Ta = build_solver(problem, case, formulation, K, active_law, extrapolate=True,
                               keep_unfolded=unfold)
     volume0 = cavity_volume(case, solver.u)
@@ -214,4 +236,4 @@ def solve(problem: LVProblem, mesh_size: float = 3.0, formulation: str = "taylor
     return LVResult(problem.name, formulation, case.shape.mesh_size,
                     msh.topology.index_map(3).size_global, dofs, endo, epi,
                     cavity_volume(case, solver.u), volume0, newton, seconds,
-                    min_det_F(case, solver.u))
+                    min_det_F(case, solver.u), case.shape.order)

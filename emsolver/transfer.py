@@ -6,6 +6,13 @@ from point ownership, then applied every step as one sparse mat-vec. Because the
 is a uniform refinement of the mechanics mesh and both use Q1, mech -> elec is exact (a coarse
 Q1 function is a fine Q1 function) and elec -> mech is nodal injection.
 
+On a curved (order 2) mechanics mesh the electrical mesh is its gmsh refinement
+(geometry/curved.py): the first level's vertices are the curved mesh's nodes, exactly, but
+later levels put boundary vertices on the CAD surface, up to 7e-4 of the diameter outside the
+P2 surface on the 3 mm LV at refinement 2; a source mesh of order > 1 is therefore searched
+with a padding of CURVED_TRANSFER_PADDING times its diameter (the basis is then evaluated a
+little outside the nearest cell).
+
 Building P: every rank locates its owned V_to nodes in the source mesh
 (dolfinx.cpp.geometry.determine_point_ownership); the rank owning the containing cell pulls the
 point back to the reference cell, tabulates V_from's basis there and returns the (global column,
@@ -24,8 +31,24 @@ def _basix_element(V: fem.FunctionSpace):
     return e.sub_elements[0].basix_element if e.num_sub_elements else e.basix_element
 
 
+def _search_padding(mesh) -> float:
+    """1e-10 for a straight source mesh; CURVED_TRANSFER_PADDING x its diameter if curved."""
+    if mesh.geometry.cmap.degree == 1:
+        return 1e-10
+    from .geometry.curved import CURVED_TRANSFER_PADDING
+    x = mesh.geometry.x
+    lo = x.min(axis=0) if len(x) else np.full(3, np.inf)
+    hi = x.max(axis=0) if len(x) else np.full(3, -np.inf)
+    mesh.comm.Allreduce(MPI.IN_PLACE, lo, op=MPI.MIN)
+    mesh.comm.Allreduce(MPI.IN_PLACE, hi, op=MPI.MAX)
+    return CURVED_TRANSFER_PADDING * float(np.linalg.norm(hi - lo))
+
+
 class Transfer:
-    def __init__(self, V_to: fem.FunctionSpace, V_from: fem.FunctionSpace, padding: float = 1e-10):
+    def __init__(self, V_to: fem.FunctionSpace, V_from: fem.FunctionSpace,
+                 padding: float | None = None):
+        """padding: how far outside V_from's mesh a V_to node may lie (default: module
+        docstring)."""
         bs = V_to.dofmap.index_map_bs
         if V_from.dofmap.index_map_bs != bs:
             raise ValueError("Transfer: both spaces need the same block size")
@@ -34,6 +57,7 @@ class Transfer:
         n_to = imap_to.size_local
         X = np.ascontiguousarray(V_to.tabulate_dof_coordinates()[:n_to])
         mesh = V_from.mesh
+        padding = _search_padding(mesh) if padding is None else padding
         own = cpp.geometry.determine_point_ownership(mesh._cpp_object, X, padding)
         src_owner = np.asarray(own.src_owner)
         if np.any(src_owner < 0):

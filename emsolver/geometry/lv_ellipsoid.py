@@ -14,8 +14,15 @@ z <= 5 mm (rho^2 = x^2 + y^2): the apex points to -z and the base is the plane z
 The mesh is made with gmsh's OpenCASCADE kernel on one rank (unit spheres scaled to the two
 ellipsoids, the inner one subtracted, a half-space box intersected) and distributed by
 dolfinx.io.gmshio.model_to_mesh. Mesh vertices are projected onto the exact CAD surfaces,
-so boundary vertices lie on the ellipsoids; facets between them are flat (first-order
-geometry): the faceted cavity is smaller than the smooth one by O(h^2 / r^2).
+so boundary vertices lie on the ellipsoids. With `order = 1` the facets between them are flat
+(first-order geometry): the faceted cavity is smaller than the smooth one by O(h^2 / r^2).
+With `order = 2` gmsh adds a node on each edge, on the CAD surface for a boundary edge
+(gmsh.model.mesh.setOrder(2); the interior nodes then moved by gmsh's elastic high-order
+optimisation so that no cell folds), and the cells are isoparametric quadratic tetrahedra: the cavity
+and wall volumes converge as O(h^4) (benchmarks/RESULTS.md, Curved geometry; geometry/curved.py
+checks that no cell is inverted and makes the straight electrical mesh through those nodes).
+The base ring is the circle where the plane cuts an ellipsoid, so its edge nodes stay in the
+plane and the base facets stay flat.
 
 Lengths are given in mm, as the paper states them; `unit="cm"` returns coordinates in cm
 (emsolver's unit), `unit="mm"` in mm (the benchmark's).
@@ -31,7 +38,8 @@ from mpi4py import MPI
 from . import Geometry
 from .gmsh_model import gmsh_model
 
-__all__ = ["LVEllipsoid", "lv_ellipsoid", "MARKERS", "UNIT_SCALE"]
+__all__ = ["LVEllipsoid", "lv_ellipsoid", "lv_ellipsoid_meshes", "write_msh", "MARKERS",
+           "UNIT_SCALE"]
 
 # Facet marker values; the volume is physical group MYOCARDIUM_TAG.
 MARKERS = {"BASE": 1, "ENDO": 2, "EPI": 3}
@@ -43,7 +51,8 @@ UNIT_SCALE = {"mm": 1.0, "cm": 0.1}  # coordinates in the unit = (mm value) * sc
 class LVEllipsoid:
     """Shape and mesh size of the truncated ellipsoid, all lengths in mm.
 
-    Defaults: Land et al. 2015 problems 2/3. `mesh_size` is gmsh's target edge length.
+    Defaults: Land et al. 2015 problems 2/3. `mesh_size` is gmsh's target edge length;
+    `order` the geometry degree of the cells (1 straight, 2 curved).
     """
 
     r_short_endo: float = 7.0
@@ -52,8 +61,12 @@ class LVEllipsoid:
     r_long_epi: float = 20.0
     z_base: float = 5.0
     mesh_size: float = 3.0
+    order: int = 1
 
     def __post_init__(self):
+        if self.order not in (1, 2):
+            raise ValueError(f"LV ellipsoid: order must be 1 (straight) or 2 (curved), got "
+                             f"{self.order!r}")
         for name in ("r_short_endo", "r_long_endo", "r_short_epi", "r_long_epi", "mesh_size"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"LV ellipsoid: {name} must be > 0 mm, got {getattr(self, name)!r}")
@@ -73,12 +86,21 @@ class LVEllipsoid:
                 self.r_long_endo + (self.r_long_epi - self.r_long_endo) * t)
 
     def cavity_volume(self) -> float:
-        """Volume (mm^3) of the smooth cavity {rho^2/r_s^2 + z^2/r_l^2 <= 1, z <= z_base}:
-        the disc area pi r_s^2 (1 - z^2/r_l^2) integrated from the apex z = -r_l to z_base,
-        V = pi r_s^2 [(z_b - z_a) - (z_b^3 - z_a^3) / (3 r_l^2)], z_a = -r_l."""
-        rs, rl, zb = self.r_short_endo, self.r_long_endo, self.z_base
-        za = -rl
-        return math.pi * rs ** 2 * ((zb - za) - (zb ** 3 - za ** 3) / (3 * rl ** 2))
+        """Volume (mm^3) of the smooth cavity {rho^2/r_s^2 + z^2/r_l^2 <= 1, z <= z_base}."""
+        return _truncated_ellipsoid_volume(self.r_short_endo, self.r_long_endo, self.z_base)
+
+    def wall_volume(self) -> float:
+        """Volume (mm^3) of the smooth wall: the truncated epicardial ellipsoid less the
+        cavity (z_base < r_long_endo < r_long_epi: both are cut by the same plane)."""
+        return (_truncated_ellipsoid_volume(self.r_short_epi, self.r_long_epi, self.z_base)
+                - self.cavity_volume())
+
+
+def _truncated_ellipsoid_volume(rs: float, rl: float, zb: float) -> float:
+    """Volume of {rho^2/rs^2 + z^2/rl^2 <= 1, z <= zb}: the disc area pi rs^2 (1 - z^2/rl^2)
+    integrated from the apex z_a = -rl to zb, V = pi rs^2 [(zb - za) - (zb^3 - za^3)/(3 rl^2)]."""
+    za = -rl
+    return math.pi * rs ** 2 * ((zb - za) - (zb ** 3 - za ** 3) / (3 * rl ** 2))
 
 
 def _build_gmsh_model(gmsh, shape: LVEllipsoid):
@@ -120,17 +142,64 @@ def _build_gmsh_model(gmsh, shape: LVEllipsoid):
     gmsh.option.setNumber("Mesh.Algorithm3D", 1)   # Delaunay
     gmsh.option.setNumber("Mesh.Optimize", 1)
     gmsh.model.mesh.generate(3)
+    if shape.order == 2:
+        gmsh.model.mesh.setOrder(2)   # edge nodes on the CAD surfaces (Mesh.SecondOrderLinear 0)
+        # Boundary nodes moved onto the ellipsoids can fold a cell of a coarse mesh (6 mm: min
+        # det J -10.3 mm^3); gmsh's elastic analogy moves the interior nodes only (the
+        # boundary, hence both volumes, unchanged) and untangles it (min det J 8.7 mm^3).
+        gmsh.model.mesh.optimize("HighOrderElastic")
 
 
 def lv_ellipsoid(shape: LVEllipsoid | None = None, unit: str = "cm",
                  comm: MPI.Comm = MPI.COMM_WORLD) -> Geometry:
-    """Mesh the truncated ellipsoid (tetrahedra) on rank 0, distribute it over `comm`.
+    """Mesh the truncated ellipsoid (tetrahedra of shape.order) on rank 0, distribute it over
+    `comm`. Returns a Geometry with facet markers BASE / ENDO / EPI and coordinates in `unit`;
+    a curved mesh is checked to have no inverted cell (geometry/curved.py)."""
+    return _meshes(shape or LVEllipsoid(), unit, comm, 0)[0]
 
-    Returns a Geometry with facet markers BASE / ENDO / EPI and coordinates in `unit`."""
+
+def lv_ellipsoid_meshes(shape: LVEllipsoid | None = None, unit: str = "cm",
+                        comm: MPI.Comm = MPI.COMM_WORLD,
+                        refinement: int = 1) -> tuple[Geometry, Geometry]:
+    """(mechanics, electrical) Geometries: the ellipsoid and it refined `refinement` times,
+    markers kept. Straight: dolfinx.mesh.refine (geometry/refine.py). Curved (shape.order 2):
+    gmsh's refinement through the second-order nodes (geometry/curved.py), straight cells."""
     shape = shape or LVEllipsoid()
+    if shape.order == 1:
+        from .refine import refine_uniformly
+        mech = _meshes(shape, unit, comm, 0)[0]
+        return mech, refine_uniformly(mech, refinement)
+    if isinstance(refinement, bool) or not isinstance(refinement, int) or refinement < 1:
+        raise ValueError(f"LV ellipsoid: a curved mesh's electrical mesh is it refined by gmsh "
+                         f"(straight cells through its nodes): refinement must be an integer "
+                         f">= 1, got {refinement!r}")
+    return _meshes(shape, unit, comm, refinement)
+
+
+def write_msh(shape: LVEllipsoid, path, comm: MPI.Comm = MPI.COMM_WORLD) -> None:
+    """Write the gmsh mesh (mm, physical groups MYOCARDIUM, BASE, ENDO, EPI; second-order
+    cells for shape.order 2) to the .msh file `path` on rank 0, e.g. for geometry.kind = file
+    or another tool. Collective (the other ranks wait for the file)."""
+    with gmsh_model("lv_ellipsoid_msh", comm) as gmsh:
+        error = None
+        if gmsh is not None:
+            try:
+                _build_gmsh_model(gmsh, shape)
+                gmsh.write(str(path))
+            except Exception as exc:  # gmsh raises plain Exception
+                error = f"{type(exc).__name__}: {exc}"
+        error = comm.bcast(error, root=0)
+    if error is not None:
+        raise RuntimeError(f"LV ellipsoid: writing {path} failed: {error}")
+
+
+def _meshes(shape: LVEllipsoid, unit: str, comm: MPI.Comm, refinement: int):
+    """[mechanics] or [mechanics, electrical refined by gmsh] Geometries (module docstring)."""
     if unit not in UNIT_SCALE:
         raise ValueError(f"LV ellipsoid: unit must be one of {sorted(UNIT_SCALE)}, got {unit!r}")
     from dolfinx.io import gmshio
+
+    from .curved import check_not_inverted, refined_by_gmsh
 
     with gmsh_model("lv_ellipsoid", comm) as gmsh:
         error = None
@@ -142,8 +211,15 @@ def lv_ellipsoid(shape: LVEllipsoid | None = None, unit: str = "cm",
         error = comm.bcast(error, root=0)
         if error is not None:
             raise RuntimeError(f"LV ellipsoid: gmsh failed: {error}")
-        mesh, _, facet_tags = gmshio.model_to_mesh(gmsh.model if gmsh else None, comm, 0, gdim=3)
-    mesh.geometry.x[:] *= UNIT_SCALE[unit]
-    mesh.name = "lv_ellipsoid"
-    facet_tags.name = "facet_tags"
-    return Geometry(mesh=mesh, facet_tags=facet_tags, markers=dict(MARKERS), unit=unit)
+        meshes = [gmshio.model_to_mesh(gmsh.model if gmsh else None, comm, 0, gdim=3)[::2]]
+        if refinement:
+            meshes.append(refined_by_gmsh(gmsh, comm, refinement, gdim=3))
+    out = []
+    for mesh, facet_tags in meshes:
+        mesh.geometry.x[:] *= UNIT_SCALE[unit]
+        mesh.name = "lv_ellipsoid"
+        facet_tags.name = "facet_tags"
+        out.append(Geometry(mesh=mesh, facet_tags=facet_tags, markers=dict(MARKERS), unit=unit))
+    if shape.order == 2:
+        check_not_inverted(out[0].mesh, f"LV ellipsoid (mesh_size {shape.mesh_size} mm)")
+    return out

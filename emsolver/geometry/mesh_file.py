@@ -34,7 +34,8 @@ class MeshFileError(ConfigError):
 
 def read_mesh_file(path, markers: Mapping[str, int] | None = None, required: Iterable[str] = (),
                    unit: str = "cm", to_unit: str | None = None, mesh_name: str = "mesh",
-                   tags_name: str | None = None, comm: MPI.Comm = MPI.COMM_WORLD) -> Geometry:
+                   tags_name: str | None = None, comm: MPI.Comm = MPI.COMM_WORLD,
+                   gmsh_refinement: int = 0) -> Geometry:
     """Read `path` (.xdmf or .msh) into a Geometry.
 
     markers:   name -> facet tag value. Required for XDMF unless the file's values should be
@@ -43,6 +44,8 @@ def read_mesh_file(path, markers: Mapping[str, int] | None = None, required: Ite
     unit:      length unit of the file's coordinates; to_unit: the unit to return (default unit).
     mesh_name, tags_name: the XDMF grid names (dolfinx's defaults: "mesh" and the tag's name,
                read as the first facet tag grid when None).
+    gmsh_refinement: .msh only: the mesh refined that many times by gmsh first (a curved
+               mesh's straight electrical mesh through its nodes: geometry/curved.py).
     """
     path = pathlib.Path(path)
     to_unit = to_unit or unit
@@ -53,12 +56,15 @@ def read_mesh_file(path, markers: Mapping[str, int] | None = None, required: Ite
     if not path.is_file():
         raise MeshFileError(f"mesh file {path}: no such file")
     suffix = path.suffix.lower()
+    if gmsh_refinement and suffix != ".msh":
+        raise MeshFileError(f"mesh file {path}: only a gmsh .msh file can be refined by gmsh "
+                            "(a curved mesh's electrical mesh); write the mesh as .msh")
     if suffix == ".xdmf":
         mesh, tags = _read_xdmf(path, mesh_name, tags_name, comm)
         found = _global_values(tags, comm)
         named = dict(markers) if markers is not None else {str(v): int(v) for v in found}
     elif suffix == ".msh":
-        mesh, tags, physical = _read_msh(path, comm)
+        mesh, tags, physical = _read_msh(path, comm, gmsh_refinement)
         found = _global_values(tags, comm)
         named = dict(markers) if markers is not None else physical
     else:
@@ -123,9 +129,12 @@ def _first_facet_grid(path, mesh_name):
     return names[0] if names else None
 
 
-def _read_msh(path, comm):
-    """Mesh, facet tags and {physical name: tag} of the facet dimension, from a gmsh file."""
+def _read_msh(path, comm, refinement=0):
+    """Mesh, facet tags and {physical name: tag} of the facet dimension, from a gmsh file
+    (refined `refinement` times by gmsh first)."""
     from dolfinx.io import gmshio
+
+    from .curved import refined_by_gmsh
 
     # A scratch model: gmsh.open must not touch a caller's other models.
     with gmsh_model("emsolver_mesh_file", comm) as gmsh:
@@ -145,8 +154,12 @@ def _read_msh(path, comm):
         error, physical, dim = comm.bcast((error, physical, dim), root=0)
         if error is not None:
             raise MeshFileError(f"mesh file {path}: {error}")
-        mesh, _, tags = gmshio.model_to_mesh(gmsh.model if gmsh else None, comm, 0,
-                                             gdim=_gdim(dim, comm, 0))
+        gdim = _gdim(dim, comm, 0)
+        if refinement:
+            mesh, tags = refined_by_gmsh(gmsh, comm, refinement, gdim=gdim)
+        else:
+            mesh, _, tags = gmshio.model_to_mesh(gmsh.model if gmsh else None, comm, 0,
+                                                 gdim=gdim)
     return mesh, tags, physical
 
 

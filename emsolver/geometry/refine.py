@@ -29,6 +29,11 @@ def refine_uniformly(geometry: Geometry, times: int) -> Geometry:
     if times > 0 and cell not in (dmesh.CellType.triangle, dmesh.CellType.tetrahedron):
         raise ValueError(f"uniform refinement by dolfinx.mesh.refine needs simplices; this mesh "
                          f"has {cell.name} cells (refine a box by its cell counts instead)")
+    if times > 0 and msh.geometry.cmap.degree != 1:
+        # dolfinx 0.9's refine takes first-order geometry only (a P2 mesh aborts the process)
+        raise ValueError(f"dolfinx.mesh.refine needs a first-order (straight) mesh; this one "
+                         f"has order-{msh.geometry.cmap.degree} cells (a curved mesh is refined "
+                         f"by gmsh: emsolver.geometry.curved.refined_by_gmsh)")
     tdim = msh.topology.dim
     for _ in range(times):
         msh.topology.create_entities(1)

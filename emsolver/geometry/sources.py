@@ -3,7 +3,9 @@
 
 The mechanics mesh is generated (Land et al. 2015's ellipsoid, lv_ellipsoid.py) or read
 (mesh_file.py) in cm; the electrical mesh is it refined uniformly tissue.refinement times
-(refine.py: levels, the edge halves each time), its facet markers carried over.
+(refine.py: levels, the edge halves each time), its facet markers carried over. A curved
+mechanics mesh (geometry.order = 2) is refined by gmsh instead, into straight cells through
+its nodes (curved.py); from a file that needs a gmsh .msh with second-order cells.
 """
 from __future__ import annotations
 
@@ -12,8 +14,9 @@ from typing import TYPE_CHECKING
 from mpi4py import MPI
 
 from . import Geometry
-from .lv_ellipsoid import LVEllipsoid, lv_ellipsoid
-from .mesh_file import read_mesh_file
+from .curved import geometry_order
+from .lv_ellipsoid import LVEllipsoid, lv_ellipsoid_meshes
+from .mesh_file import MeshFileError, read_mesh_file
 from .refine import refine_uniformly
 
 if TYPE_CHECKING:
@@ -27,7 +30,7 @@ def ellipsoid_shape(cfg: "RunConfig") -> LVEllipsoid:
     g = cfg.geometry
     return LVEllipsoid(r_short_endo=g.r_short_endo, r_long_endo=g.r_long_endo,
                        r_short_epi=g.r_short_epi, r_long_epi=g.r_long_epi, z_base=g.z_base,
-                       mesh_size=g.mesh_size)
+                       mesh_size=g.mesh_size, order=g.order)
 
 
 def boundary_names(cfg: "RunConfig") -> list[str]:
@@ -39,8 +42,8 @@ def boundary_names(cfg: "RunConfig") -> list[str]:
 
 def lv_ellipsoid_source(cfg: "RunConfig", comm: MPI.Comm) -> tuple[Geometry, Geometry]:
     """geometry.kind = "lv_ellipsoid": the truncated ellipsoid in cm, markers BASE/ENDO/EPI."""
-    mech = lv_ellipsoid(ellipsoid_shape(cfg), unit="cm", comm=comm)
-    return mech, refine_uniformly(mech, cfg.tissue.refinement)
+    return lv_ellipsoid_meshes(ellipsoid_shape(cfg), unit="cm", comm=comm,
+                               refinement=cfg.tissue.refinement)
 
 
 def mesh_file_source(cfg: "RunConfig", comm: MPI.Comm) -> tuple[Geometry, Geometry]:
@@ -54,4 +57,15 @@ def mesh_file_source(cfg: "RunConfig", comm: MPI.Comm) -> tuple[Geometry, Geomet
         from emsolver.config import ConfigError
         raise ConfigError(f"geometry.path = {g.path!r}: a {mech.mesh.geometry.dim}-D mesh; "
                           "geometry.kind = file takes 3-D meshes (use the box for 2-D)")
-    return mech, refine_uniformly(mech, cfg.tissue.refinement)
+    order = geometry_order(mech.mesh)
+    if order != g.order:
+        raise MeshFileError(f"geometry.path = {g.path!r}: its cells are of order {order}, but "
+                            f"geometry.order = {g.order} (set it to {order}; a straight file "
+                            "cannot be curved without its CAD: give gmsh's setOrder(2) mesh)")
+    if order == 1:
+        return mech, refine_uniformly(mech, cfg.tissue.refinement)
+    from .curved import check_not_inverted
+    check_not_inverted(mech.mesh, f"geometry.path = {g.path!r}")
+    elec = read_mesh_file(g.path, markers=markers, unit=g.unit, to_unit="cm", comm=comm,
+                          gmsh_refinement=cfg.tissue.refinement)
+    return mech, elec
