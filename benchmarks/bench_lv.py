@@ -242,7 +242,8 @@ def main(argv=None):
     ap.add_argument("--K", type=float, nargs="+", default=[1.0e3, 1.0e4],
                     help="penalty moduli (kPa) of the locking table")
     ap.add_argument("--load-steps", type=int, default=None,
-                    help="equal load steps (default 5 for problem 2, 10 for problem 3)")
+                    help="equal load steps (default 5 for problem 2, 10 on a curved mesh; "
+                         "10 for problem 3)")
     ap.add_argument("--active-law", choices=sorted(ACTIVE_LAWS), default="land",
                     help="land: S_A = T_A f0 f0 (the paper); seed: sigma_A = T_A a a / J")
     ap.add_argument("--no-pulse", action="store_true")
@@ -251,7 +252,9 @@ def main(argv=None):
     a = ap.parse_args(argv)
     logging.getLogger("pulse").setLevel(logging.WARNING)
     logging.getLogger("scifem").setLevel(logging.WARNING)
-    steps = {"problem 2": a.load_steps or 5, "problem 3": a.load_steps or 10}
+    # the curved 3 mm mesh fails problem 2 at 6 kPa in 5 steps (8 sub-steps too), 10 converge
+    steps = {"problem 2": a.load_steps or (5 if a.order == 1 else 10),
+             "problem 3": a.load_steps or 10}
     problems = [{2: lvb.PROBLEM_2, 3: lvb.PROBLEM_3}[n] for n in a.problems]
     with_pulse = (a.pulse or a.quick) and not a.no_pulse
     if with_pulse:

@@ -4,7 +4,7 @@ References: the smooth truncated ellipsoid's volumes (closed form, checked here 
 half ellipsoid's 2/3 pi a^2 c); the ellipsoids' equations, which every boundary node (vertices
 and edge nodes) must satisfy to gmsh's CAD projection accuracy; the base plane. The volume
 margins are those measured by benchmarks/bench_curved_geometry.py (benchmarks/RESULTS.md,
-Curved geometry): at 4 mm the straight mesh's cavity is 136 mm^3 (5.4 %) and its wall 34 mm^3
+Curved LV geometry): at 4 mm the straight mesh's cavity is 136 mm^3 (5.4 %) and its wall 34 mm^3
 (1.0 %) short, the curved one's 1.4 and 0.7 mm^3. Runs on 1 and 2 ranks.
 """
 import math
@@ -213,3 +213,34 @@ def test_order_3_exits_2_before_compute(tmp_path):
     r = emsolver("run", "--set", "geometry.kind=lv_ellipsoid", "--set", "geometry.order=3",
                  "--output", str(tmp_path / "out"))
     one_message(r, "geometry.order = 3: must be one of [1, 2]")
+
+
+def _short_run(*overrides):
+    return load_config(None, LV + [
+        "geometry.order=2", "case.t_end=0.2", "case.dt=0.1", "cell.prepace_beats=0",
+        "output.plots=false", "output.vtx_interval=0", "output.snapshots=[]",
+        'mechanics.loads=[{where="ENDO", value=0.5}]', *overrides])
+
+
+@pytest.mark.parametrize("kind", ["lv_rule", "ldrb"])
+def test_fibres_on_a_curved_mesh_are_orthonormal_frames(kind):
+    """lv_rule (at the quadrature points of each mesh) and LDRB (fenicsx-ldrb's Laplace
+    problems on the curved mesh, P1 fields there, interpolated to the electrical mesh) give
+    orthonormal frames at the quadrature points of both meshes."""
+    from emsolver.fibres.ldrb import ldrb_available
+    if kind == "ldrb" and not ldrb_available():
+        pytest.skip("fenicsx-ldrb is not installed")
+    tissue = build.build_tissue(_short_run(f"fibres.kind={kind}"))
+    assert geometry_order(tissue.mechanics.mesh) == 2
+    for ms in (tissue.fibres_m, tissue.fibres_e):
+        f, s = (g.x.array.reshape(-1, 3) for g in (ms.f0, ms.s0))
+        np.testing.assert_allclose(np.linalg.norm(f, axis=1), 1.0, atol=1e-12)
+        np.testing.assert_allclose(np.sum(f * s, axis=1), 0.0, atol=1e-12)
+
+
+def test_a_short_coupled_run_on_a_curved_mesh(tmp_shared):
+    """Two coupled steps: ventricular coordinates, the endocardial stimulus, the transfers,
+    the cavity volume and the circulation on the curved mesh (the beat: RESULTS.md)."""
+    from emsolver.run import run_case
+    cfg = _short_run("fibres.kind=lv_rule")
+    assert run_case(cfg, tmp_shared, progress=False)["status"] == "finished"
