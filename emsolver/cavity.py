@@ -7,7 +7,12 @@
   (forms.boundary.cavity_volume, divergence theorem), the plane taken through the deformed
   centroid of BASE (forms.boundary.surface_moments) so that a moving base is followed. In cm^3
   (= mL) for a mesh in cm. Exact for a flat base ring; with u = 0 it is the faceted cavity's
-  volume, which tends to the analytic one as O(h^2) (geometry/lv_ellipsoid.py).
+  volume, which tends to the analytic one as O(h^2) (geometry/lv_ellipsoid.py), or as ~h^4
+  on a curved (geometry.order = 2) mesh, whose ENDO rim (the plane's circle, its edge nodes on
+  it) stays in the base plane, so the closure stays exact (benchmarks/RESULTS.md, Curved LV
+  geometry). Quadrature degree 4 integrates it exactly for P2 displacements on straight or P2
+  geometry: in reference coordinates the integrand is x . (dx/ds x dx/dt), x = X + u of
+  degree 2.
 """
 from __future__ import annotations
 

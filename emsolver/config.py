@@ -105,7 +105,7 @@ class GeometryConfig:
     order: int = _f(1, "geometry degree of the mechanics mesh: 1 = straight-sided tetrahedra "
                        "(the cavity 3 % small at 3 mm, O(h^2)); 2 = curved, isoparametric "
                        "(gmsh's second-order nodes on the ellipsoids, cavity and wall volumes "
-                       "O(h^4): benchmarks/RESULTS.md, Curved LV geometry). Needs a quadratic "
+                       "~h^4: benchmarks/RESULTS.md, Curved LV geometry). Needs a quadratic "
                        "displacement (p2, taylor-hood). file: the order of the file's cells",
                     choices=(1, 2))
     path: str = _f("", "file: the mesh, .xdmf (mesh + facet meshtags from dolfinx.io.XDMFFile) "

@@ -33,7 +33,7 @@ LV = ["geometry.kind=lv_ellipsoid", "geometry.mesh_size=6.0"]
 
 
 @pytest.fixture(scope="module")
-def lv(request):
+def lv():
     """{order: Geometry} of the 4 mm ellipsoid in mm."""
     return {order: lv_ellipsoid(LVEllipsoid(mesh_size=SIZE, order=order), unit="mm", comm=COMM)
             for order in (1, 2)}

@@ -19,9 +19,9 @@ so boundary vertices lie on the ellipsoids. With `order = 1` the facets between 
 With `order = 2` gmsh adds a node on each edge, on the CAD surface for a boundary edge
 (gmsh.model.mesh.setOrder(2); the interior nodes then moved by gmsh's elastic high-order
 optimisation so that no cell folds), and the cells are isoparametric quadratic tetrahedra:
-the cavity and wall volumes converge as O(h^4) (benchmarks/RESULTS.md, Curved LV geometry;
-geometry/curved.py checks that no cell is inverted and makes the straight electrical mesh
-through those nodes).
+the cavity and wall volumes converge as ~h^4 (measured h^4.1, h^3.8: benchmarks/RESULTS.md,
+Curved LV geometry; geometry/curved.py checks that no cell is inverted and makes the straight
+electrical mesh through those nodes).
 The base ring is the circle where the plane cuts an ellipsoid, so its edge nodes stay in the
 plane and the base facets stay flat.
 
