@@ -244,3 +244,23 @@ def test_a_short_coupled_run_on_a_curved_mesh(tmp_shared):
     from emsolver.run import run_case
     cfg = _short_run("fibres.kind=lv_rule")
     assert run_case(cfg, tmp_shared, progress=False)["status"] == "finished"
+
+
+def test_an_inverted_curved_cell_is_a_config_error():
+    """A P2 tetrahedron whose edge node is pushed through the opposite face folds (det J < 0
+    inside): check_not_inverted names the mesh. The ellipsoid's own meshes pass (above)."""
+    from dolfinx import mesh as dmesh
+    import basix.ufl
+
+    from emsolver.geometry.curved import check_not_inverted
+    x = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1],       # basix P2 node order:
+                  [0, 0.5, 0.5], [0.5, 0, 0.5], [0.5, 0.5, 0],      # vertices, then edges
+                  [0, 0, 0.5], [0, 0.5, 0], [0.5, 0, 0]], dtype=float)
+    element = basix.ufl.element("Lagrange", "tetrahedron", 2, shape=(3,))
+    cells = np.arange(10, dtype=np.int64).reshape(1, 10)
+    good = dmesh.create_mesh(MPI.COMM_SELF, cells, x, element)
+    check_not_inverted(good, "good")
+    x[9] = [1.2, 0.4, 0.4]        # the node of edge (0, 1) far beyond the face (1, 2, 3)
+    bad = dmesh.create_mesh(MPI.COMM_SELF, cells, x, element)
+    with pytest.raises(ConfigError, match="bad: a cell of the order-2 mesh is inverted"):
+        check_not_inverted(bad, "bad")

@@ -72,11 +72,14 @@ def jacobian_determinant_range(mesh) -> tuple[float, float]:
 
 
 def check_not_inverted(mesh, what: str) -> None:
-    """A RuntimeError naming `what` if some cell's det J is <= 0 (folded or inverted)."""
+    """A ConfigError naming `what` (the config key that made the mesh) if some cell's det J is
+    <= 0 (folded or inverted): the mesh is not usable, before anything is computed on it."""
+    from ..config import ConfigError
+
     lo, hi = jacobian_determinant_range(mesh)
     if not lo > 0:
-        raise RuntimeError(f"{what}: a cell of the order-{geometry_order(mesh)} mesh is "
-                           f"inverted (min det J = {lo:.3g}, max {hi:.3g}); use a finer mesh")
+        raise ConfigError(f"{what}: a cell of the order-{geometry_order(mesh)} mesh is "
+                          f"inverted (min det J = {lo:.3g}, max {hi:.3g}); use a finer mesh")
 
 
 def plane_deviation(geometry: Geometry, marker: str = "BASE") -> float:

@@ -222,5 +222,6 @@ def _meshes(shape: LVEllipsoid, unit: str, comm: MPI.Comm, refinement: int):
         facet_tags.name = "facet_tags"
         out.append(Geometry(mesh=mesh, facet_tags=facet_tags, markers=dict(MARKERS), unit=unit))
     if shape.order == 2:
-        check_not_inverted(out[0].mesh, f"LV ellipsoid (mesh_size {shape.mesh_size} mm)")
+        check_not_inverted(out[0].mesh, f"geometry.mesh_size = {shape.mesh_size} mm (LV "
+                                        "ellipsoid, order 2)")
     return out
