@@ -327,6 +327,10 @@ class MechanicsSolver:
             if degree < 2:
                 raise ValueError("Incompressible needs degree >= 2 (Taylor-Hood Q_k-Q_(k-1)), "
                                  f"got degree={degree}")
+        if degree < mesh.geometry.cmap.degree:
+            raise ValueError(f"degree {degree} < the mesh's geometry degree "
+                             f"{mesh.geometry.cmap.degree}: a displacement of lower degree than "
+                             "a curved mesh cannot move it rigidly")
         if mesh.topology.dim != mesh.geometry.dim:
             raise ValueError("MechanicsSolver needs a mesh whose topological and geometric "
                              f"dimensions agree, got {mesh.topology.dim} and {mesh.geometry.dim}")
@@ -634,7 +638,13 @@ class MechanicsSolver:
         # mode (see _assemble_jacobian): "every" iteration (Newton), "first", or "keep"
         self._jac_mode, self._built_this_solve = mode, False
         self.snes.setTolerances(max_it=max_it)
-        self.snes.solve(None, self._x)
+        try:
+            self.snes.solve(None, self._x)
+        except PETSc.Error:
+            # e.g. MUMPS refusing a singular tangent (INFOG -10) mid-continuation: a failed
+            # try like any other, which the load continuation retries at a smaller step
+            return PETSc.SNES.ConvergedReason.DIVERGED_LINEAR_SOLVE, \
+                self.snes.getIterationNumber()
         self.krylov_iterations += self.snes.getLinearSolveIterations()
         return self.snes.getConvergedReason(), self.snes.getIterationNumber()
 

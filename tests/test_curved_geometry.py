@@ -203,6 +203,10 @@ def test_bad_curved_calls_are_refused():
     curved = lv_ellipsoid(LVEllipsoid(mesh_size=6.0, order=2), comm=COMM)
     with pytest.raises(ValueError, match="first-order"):    # dolfinx would abort the process
         refine_uniformly(curved, 1)
+    from emsolver.mechanics import MechanicsSolver
+    from forms.materials import CardiacMaterial
+    with pytest.raises(ValueError, match="lower degree than a curved mesh"):
+        MechanicsSolver(curved.mesh, CardiacMaterial(), fibre=(1.0, 0.0, 0.0), degree=1)
     with pytest.raises(ValueError, match="refinement must be an integer >= 1"):
         lv_ellipsoid_meshes(LVEllipsoid(mesh_size=6.0, order=2), comm=COMM, refinement=0)
 
