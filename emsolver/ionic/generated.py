@@ -1,0 +1,669 @@
+"""Any cell model from its CellML (or gotranx .ode) as numba kernels with TT06's scheme.
+
+The path: the model file -> myokit (reads CellML 1.0/1.1/2.0; gotranx .ode files go through
+gotranx.gotran_to_myokit) -> the membrane potential, the stimulus current and the per-point
+fields found by their oxmeta annotations -> gotranx (its ODE: states, parameters and the
+topologically sorted assignments as sympy expressions, and its `diagonal_jacobian`) -> Python
+source for numba, written once into the user cache under a SHA-256 of the model files, of this
+module and of the options (`compile_model`), and imported from there with `cache=True`: a second
+process loads the compiled kernels from disk and needs neither myokit, gotranx nor sympy.
+
+The scheme is TT06's (emsolver/ionic/tt06.py), step for step:
+    w^{n+1} = Rush-Larsen(v^n, w^n, c^n)            (the gating variables: see below)
+    c^{n+1} = c^n + dt f(v^n, w^{n+1}, c^n)         (every other state, forward Euler)
+    I_ion^{n+1} = -dV/dt(v^n, w^{n+1}, c^{n+1})     (with the stimulus off)
+`step_godunov` moves V too, by forward Euler with the new states, V^{n+1} = V^n + dt dV/dt,
+the stimulus entering the model's own stimulus variable (so it goes wherever the CellML sends
+it, e.g. into dK_i/dt in TT06 and ToR-ORd). Rush-Larsen, "where the model allows": a state y
+whose derivative is affine in y, f = a + b y with a, b free of y (through every intermediate;
+b = gotranx's diagonal Jacobian entry): y^{n+1} = y + f/b expm1(b dt), exact for frozen a and b
+(gotranx's forward_rush_larsen formula; forward Euler where |b| < 1e-8). Every such state of
+the model is a gate unless named in `euler_states`.
+
+Requirements on a model (else `CellModelError`, a ValueError the CLI reports with exit 2):
+a membrane potential state (oxmeta `membrane_voltage`, else myokit's guess) in mV, time in ms,
+dV/dt = -(I_ion + I_stim) with the stimulus current's coefficient -1 (uA/uF = mV/ms), and no
+explicit use of time outside the stimulus (which emsolver replaces by its own).
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import importlib.util
+import math
+import os
+import pathlib
+import sys
+import tempfile
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from .. import kernel_cache
+
+__all__ = ["CellModelError", "ModelSpec", "GeneratedCell", "compile_model", "generate_source"]
+
+# Per-point fields an ischemic region sets, by the oxmeta annotation of their CellML variable.
+OXMETA_FIELDS = {
+    "Ko": "extracellular_potassium_concentration",
+    "f_atp": "membrane_atp_dependent_potassium_current_conductance",
+}
+_ISTIM = "emsolver_i_stim"     # the parameter that replaces the model's stimulus current
+_DELTA = 1e-8                  # |b| below which Rush-Larsen is forward Euler (gotranx's delta)
+
+
+class CellModelError(ValueError):
+    """A model file that cannot be used: unreadable, no membrane potential, wrong units."""
+
+
+@dataclasses.dataclass(frozen=True)
+class ModelSpec:
+    """What to build. `sources`: one model file per cell type (cell_type_names[k] from
+    sources[k]); the kernel comes from sources[0], the others give their initial states only
+    and must differ from it in nothing else but `cell_type_parameter` (checked).
+    `fields`: per-point field name -> oxmeta annotation of the model constant it replaces
+    (those the model lacks are left out). `euler_states`: affine states stepped by forward
+    Euler anyway (e.g. TT06's R_prime, to match the hand kernel)."""
+    name: str
+    sources: tuple[str, ...]
+    cell_type_names: tuple[str, ...] = ("default",)
+    cell_type_parameter: str | None = None
+    fields: tuple[tuple[str, str], ...] = tuple(OXMETA_FIELDS.items())
+    euler_states: tuple[str, ...] = ()
+    remove_singularities: bool = True
+
+    def __post_init__(self):
+        if len(self.sources) != len(self.cell_type_names) or not self.sources:
+            raise ValueError("ModelSpec: one source per cell type is required")
+        if len(self.sources) > 1 and self.cell_type_parameter is None:
+            raise ValueError("ModelSpec: several cell types need a cell_type_parameter")
+
+
+# ---------------------------------------------------------------------------------------------
+# Reading the model (myokit) and preparing it: V, stimulus, fields.
+def _read_myokit(path: pathlib.Path):
+    import myokit
+    import myokit.formats.cellml
+    if not path.is_file():
+        raise CellModelError(f"cell model file {str(path)!r} does not exist")
+    try:
+        if path.suffix == ".ode":
+            import gotranx
+            from gotranx.myokit import gotran_to_myokit
+            return gotran_to_myokit(gotranx.load_ode(path), time_unit="ms")
+        return myokit.formats.cellml.CellMLImporter().model(str(path))
+    except Exception as e:   # lxml, myokit and gotranx each raise their own kinds
+        raise CellModelError(f"cell model file {str(path)!r} could not be read as "
+                             f"{'a gotranx .ode' if path.suffix == '.ode' else 'CellML'}: "
+                             f"{type(e).__name__}: {e}") from e
+
+
+def _by_oxmeta(model, term: str):
+    for var in model.variables(deep=True):
+        if var.meta.get("oxmeta") == term:
+            return var
+    return None
+
+
+def _unit_is(var, unit) -> bool:
+    u = var.unit()
+    return u is None or u == unit
+
+
+def _prepare(model, path: pathlib.Path, fields: Sequence[tuple[str, str]],
+             cell_type_parameter: str | None):
+    """Find V, replace the stimulus by the parameter _ISTIM, find the fields. Returns
+    (V, calcium state or None, {field: variable}, cell type variable or None)."""
+    import myokit
+    import myokit.lib.guess
+    V = _by_oxmeta(model, "membrane_voltage") or myokit.lib.guess.membrane_potential(model)
+    if V is None or not V.is_state():
+        raise CellModelError(f"cell model file {str(path)!r}: no membrane potential found (a "
+                             "state annotated oxmeta:membrane_voltage, or named like V)")
+    if not _unit_is(V, myokit.parse_unit("mV")):
+        raise CellModelError(f"{str(path)!r}: the membrane potential {V.qname()} is in "
+                             f"{V.unit()}, not mV")
+    t = model.time()
+    if t is not None and not _unit_is(t, myokit.parse_unit("ms")):
+        raise CellModelError(f"{str(path)!r}: time is in {t.unit()}, not ms")
+    stim = _by_oxmeta(model, "membrane_stimulus_current") or \
+        myokit.lib.guess.stimulus_current(model)
+    comp = (stim or V).parent(myokit.Component)
+    istim = comp.add_variable_allow_renaming(_ISTIM)
+    istim.set_rhs(myokit.Number(0.0))
+    if stim is not None:
+        stim.set_rhs(myokit.Name(istim))
+    else:                   # no stimulus in the model: dV/dt - I_stim
+        V.set_rhs(myokit.Minus(V.rhs(), myokit.Name(istim)))
+    found = {}
+    for field, term in fields:
+        var = _by_oxmeta(model, term)
+        if var is not None:
+            if not var.is_literal():
+                raise CellModelError(f"{str(path)!r}: {var.qname()} ({term}) is not a constant")
+            found[field] = var
+    ctvar = None
+    if cell_type_parameter is not None:
+        matches = [v for v in model.variables(deep=True) if v.name() == cell_type_parameter]
+        if len(matches) != 1 or not matches[0].is_literal():
+            raise CellModelError(f"{str(path)!r}: no single constant {cell_type_parameter!r}")
+        ctvar = matches[0]
+    cai = _by_oxmeta(model, "cytosolic_calcium_concentration")
+    if cai is not None and (not cai.is_state() or not _unit_is(cai, myokit.parse_unit("mM"))):
+        cai = None
+    return V, cai, found, ctvar
+
+
+# ---------------------------------------------------------------------------------------------
+# Code generation.
+def _printer():
+    from sympy.printing.pycode import PythonCodePrinter
+
+    class Printer(PythonCodePrinter):
+        """sympy -> Python for numba: model symbols get the prefix m_ (no clash with the
+        kernel's own names or Python keywords)."""
+
+        def _print_Symbol(self, expr):
+            return "m_" + expr.name
+
+    return Printer({"fully_qualified_modules": True, "standard": "python3"})
+
+
+def _depends(assignments, seeds: set) -> set:
+    """The symbols of `assignments` (topologically sorted) that depend on any of `seeds`."""
+    dep = set(seeds)
+    for a in assignments:
+        if a.expr.free_symbols & dep:
+            dep.add(a.symbol)
+    return dep
+
+
+def _total_derivative(assignments, target, wrt):
+    """d target / d wrt through the sorted assignments (forward mode, as gotranx's
+    diagonal_jacobian)."""
+    import sympy
+    tangent = {wrt: sympy.Integer(1)}
+    for a in assignments:
+        d = sympy.Integer(0)
+        for s in a.expr.free_symbols:
+            if tangent.get(s, 0) != 0:
+                d += sympy.diff(a.expr, s) * tangent[s]
+        tangent[a.symbol] = d
+        if a.symbol == target:
+            return d
+    raise KeyError(target)
+
+
+def _needed(assignments, exprs) -> list:
+    """The assignments (in order) that the expressions need, directly or through others."""
+    need = set().union(*(e.free_symbols for e in exprs)) if exprs else set()
+    out = []
+    for a in reversed(assignments):
+        if a.symbol in need:
+            out.append(a)
+            need |= a.expr.free_symbols
+    return out[::-1], need
+
+
+def generate_source(spec: ModelSpec) -> str:
+    """The Python source of the kernels and tables of `spec` (slow: myokit, gotranx, sympy)."""
+    import gotranx
+    from gotranx import atoms
+    from gotranx.linearization import diagonal_jacobian
+    from gotranx.myokit import myokit_to_gotran, reserved_names
+
+    paths = [pathlib.Path(s) for s in spec.sources]
+    model = _read_myokit(paths[0])
+    V, cai, fields, ctvar = _prepare(model, paths[0], spec.fields, spec.cell_type_parameter)
+    states_mk = [V] + [s for s in model.states() if s is not V]
+    init_rows = [[s.initial_value(True) for s in states_mk]]
+    for p in paths[1:]:
+        other = _read_myokit(p)
+        o = _prepare(other, p, spec.fields, spec.cell_type_parameter)
+        _check_same_equations(model, other, paths[0], p, ctvar.qname(), o[0])
+        init_rows.append([other.get(s.qname()).initial_value(True) for s in states_mk])
+
+    _quiet_gotranx()
+    ode = myokit_to_gotran(model)          # sets the unique names (uname) it uses
+    # through gotranx's .ode text: the ODE it reads back has the expression trees that its
+    # sorting and singularity removal need (as gotranx's own cellml2ode does)
+    with tempfile.TemporaryDirectory() as d:
+        ode.save(pathlib.Path(d) / "model.ode")
+        ode = gotranx.load_ode(pathlib.Path(d) / "model.ode",
+                               remove_singularities=spec.remove_singularities)
+
+    def gname(var):
+        n = var.uname()
+        return f"{n}_" if n in reserved_names else n
+
+    sym = ode.symbols
+    state_names = [gname(s) for s in states_mk]
+    bad = set(spec.euler_states) - set(state_names)
+    if bad:
+        raise CellModelError(f"euler_states {sorted(bad)} are not states of {spec.name}")
+    state_sym = [sym[n] for n in state_names]
+    assignments = list(ode.sorted_assignments(remove_unused=True))
+    der = {a.state.name: a for a in assignments if isinstance(a, atoms.StateDerivative)}
+    if ode.t in set().union(*(a.expr.free_symbols for a in assignments)):
+        raise CellModelError(f"{str(paths[0])!r}: the equations use time explicitly "
+                             "(other than the stimulus, which emsolver replaces)")
+    istim_sym = sym[gname(model.get(_istim_qname(model)))]
+    coef = _total_derivative(assignments, der[state_names[0]].symbol, istim_sym)
+    if coef.free_symbols or abs(float(coef) + 1.0) > 1e-12:
+        raise CellModelError(f"{str(paths[0])!r}: dV/dt must be -(I_ion + I_stim) (the stimulus "
+                             f"current's coefficient is {coef}, not -1)")
+
+    # Gates: states whose derivative is affine in themselves.
+    jac = diagonal_jacobian(ode, remove_unused=True)
+    gates = []
+    for n, s in zip(state_names[1:], state_sym[1:]):
+        b = jac[n]
+        if b.is_zero or n in spec.euler_states:
+            continue
+        if not (b.free_symbols & _depends(assignments, {s})):
+            gates.append(n)
+    euler = [n for n in state_names[1:] if n not in gates]
+
+    field_names = list(fields)
+    field_sym = {sym[gname(v)]: k for k, v in enumerate(fields.values())}
+    ct_sym = sym[gname(ctvar)] if ctvar is not None else None
+    params = [p for p in ode.parameters
+              if p.symbol not in field_sym and p.symbol != ct_sym and p.symbol != istim_sym]
+    param_index = {p.symbol: k for k, p in enumerate(params)}
+    state_index = {s: k for k, s in enumerate(state_sym)}
+    pr = _printer()
+
+    def body(targets: list[tuple[str, object]], v_arg: bool) -> list[str]:
+        """Lines computing `targets` (name, sympy expr) from the states, p, the fields."""
+        needed, syms = _needed(assignments, [e for _, e in targets])
+        lines = []
+        for s in sorted(syms & set(state_sym), key=state_index.get):
+            k = state_index[s]
+            lines.append(f"m_{s.name} = V" if k == 0 and v_arg else f"m_{s.name} = s[{k}, i]")
+        for s in sorted(syms & set(param_index), key=param_index.get):
+            lines.append(f"m_{s.name} = p[{param_index[s]}]")
+        for s in sorted(syms & set(field_sym), key=field_sym.get):
+            lines.append(f"m_{s.name} = F[{field_sym[s]}][i]")
+        if ct_sym is not None and ct_sym in syms:
+            lines.append(f"m_{ct_sym.name} = ct")
+        if istim_sym in syms:
+            lines.append(f"m_{istim_sym.name} = istim")
+        for a in needed:
+            lines.append(f"m_{a.symbol.name} = {pr.doprint(a.expr)}")
+        for name, e in targets:
+            lines.append(f"{name} = {pr.doprint(e)}")
+        return ["    " + ln for ln in lines]
+
+    # 1. gates at the old states
+    gate_targets = []
+    for n in gates:
+        gate_targets += [(f"f_{n}", der[n].expr), (f"b_{n}", jac[n])]
+    src = [_HEADER.format(name=spec.name)]
+    src.append(_POINT_DECORATOR)
+    src.append("def _gates_point(s, i, V, dt, p, F, ct, istim):")
+    src.append('    """Rush-Larsen step of the gates at point i, all other states held."""')
+    src += body(gate_targets, True) if gates else []
+    for n in gates:
+        k = state_names.index(n)
+        src.append(f"    s[{k}, i] = _rush_larsen(s[{k}, i], f_{n}, b_{n}, dt)")
+    src.append("    return\n\n")
+    # 2. the other states, forward Euler with the new gates
+    src.append(_POINT_DECORATOR)
+    src.append("def _euler_point(s, i, V, dt, p, F, ct, istim):")
+    src.append('    """Forward Euler step of the non-gate states (not V) at point i."""')
+    targets = [(f"f_{n}", der[n].expr) for n in euler]
+    src += body(targets, True) if euler else []
+    for n in euler:
+        k = state_names.index(n)
+        src.append(f"    s[{k}, i] = s[{k}, i] + dt * f_{n}")
+    src.append("    return\n\n")
+    # 3. dV/dt
+    src.append(_POINT_DECORATOR)
+    src.append("def _dvdt_point(s, i, V, p, F, ct, istim):")
+    src.append('    """dV/dt at point i for membrane potential V and the states in s[:, i]."""')
+    src += body([("dvdt", der[state_names[0]].expr)], True)
+    src.append("    return dvdt\n\n")
+    src.append(_KERNELS)
+
+    def tup(xs):
+        return "(" + "".join(f"{x!r}, " for x in xs) + ")"
+    meta = [
+        f"NAME = {spec.name!r}",
+        f"STATE_NAMES = {tup(state_names)}",
+        f"GATES = {tup(gates)}",
+        f"PARAMETER_NAMES = {tup(p.name for p in params)}",
+        f"PARAMETER_DEFAULTS = np.array({[float(p.value) for p in params]!r})",
+        f"FIELD_NAMES = {tup(field_names)}",
+        f"FIELD_DEFAULTS = {tup(float(v.eval()) for v in fields.values())}",
+        f"CELL_TYPE_NAMES = {tup(spec.cell_type_names)}",
+        f"CALCIUM_INDEX = {states_mk.index(cai) if cai is not None else -1}",
+        f"INITIAL_STATES = np.array({[[float(x) for x in r] for r in init_rows]!r})",
+    ]
+    return "\n".join(src) + "\n\n" + "\n".join(meta) + "\n"
+
+
+def _quiet_gotranx() -> None:
+    """gotranx logs every conversion step through structlog (which only gotranx uses here):
+    keep its errors only."""
+    import logging
+
+    import structlog
+    structlog.configure(wrapper_class=structlog.make_filtering_bound_logger(logging.ERROR))
+
+
+def _istim_qname(model) -> str:
+    for var in model.variables(deep=True):
+        if var.name().startswith(_ISTIM):
+            return var.qname()
+    raise KeyError(_ISTIM)
+
+
+def _check_same_equations(a, b, pa, pb, ct_qname: str, Vb) -> None:
+    """b's equations and constants equal a's, but for the cell-type constant (initial values
+    of the states may differ)."""
+    for va in a.variables(deep=True):
+        if va.qname() == ct_qname:
+            continue
+        try:
+            vb = b.get(va.qname())
+        except KeyError:
+            raise CellModelError(f"{str(pb)!r} lacks {va.qname()} of {str(pa)!r}") from None
+        if va.rhs().code() != vb.rhs().code():
+            raise CellModelError(f"{str(pb)!r} differs from {str(pa)!r} in {va.qname()} "
+                                 "(one kernel per model: only the cell-type constant and the "
+                                 "initial states may differ)")
+
+
+_HEADER = '''"""Generated by emsolver/ionic/generated.py for {name}: do not edit (regenerated when
+the model files or the generator change)."""
+import math
+
+import numba
+import numpy as np
+
+# As TT06's kernels (emsolver/ionic/tt06.py _KERNEL_FASTMATH): NaN must survive (no nnan/ninf).
+_KERNEL_FASTMATH = {{"arcp", "contract", "reassoc", "nsz"}}
+
+
+@numba.njit(inline="always", fastmath=False)
+def _rush_larsen(y, f, b, dt):
+    if abs(b) > {delta!r}:
+        return y + f / b * math.expm1(b * dt)
+    return y + dt * f
+
+'''.replace("{delta!r}", repr(_DELTA))
+
+# The point functions are compiled once each and called by the four kernels (LLVM may inline
+# them there). Inlined at numba's IR level instead (inline="always", as TT06's small helpers
+# are), a model of ToR-ORd's size took numba's parallel passes over 5 minutes per kernel.
+_POINT_DECORATOR = "@numba.njit(fastmath=_KERNEL_FASTMATH, cache=True)"
+
+_KERNELS = '''
+@numba.njit(fastmath=_KERNEL_FASTMATH, cache=True)
+def _advance_point(s, i, V, dt, p, F, ct, istim):
+    """One IMEX step at point i with V frozen: gates (Rush-Larsen), then the rest (Euler)."""
+    _gates_point(s, i, V, dt, p, F, ct, istim)
+    _euler_point(s, i, V, dt, p, F, ct, istim)
+
+
+@numba.njit(parallel=True, fastmath=_KERNEL_FASTMATH, cache=True)
+def step_kernel(s, v, dt, p, F, ct, want_iion, iion):
+    for i in numba.prange(s.shape[1]):
+        V = v[i]
+        s[0, i] = V
+        _advance_point(s, i, V, dt, p, F, ct[i], 0.0)
+        if want_iion:
+            iion[i] = -_dvdt_point(s, i, V, p, F, ct[i], 0.0)
+
+
+@numba.njit(fastmath=_KERNEL_FASTMATH, cache=True)
+def _godunov_point(s, i, dt, p, F, ct, istim):
+    V = s[0, i]
+    _advance_point(s, i, V, dt, p, F, ct, istim)
+    s[0, i] = V + dt * _dvdt_point(s, i, V, p, F, ct, istim)
+
+
+@numba.njit(parallel=True, fastmath=_KERNEL_FASTMATH, cache=True)
+def godunov_kernel(s, dt, p, F, ct, istim):
+    for i in numba.prange(s.shape[1]):
+        _godunov_point(s, i, dt, p, F, ct[i], istim[i])
+
+
+@numba.njit(parallel=True, fastmath=_KERNEL_FASTMATH, cache=True)
+def iion_kernel(s, v, p, F, ct, out):
+    for i in numba.prange(s.shape[1]):
+        out[i] = -_dvdt_point(s, i, v[i], p, F, ct[i], 0.0)
+
+
+@numba.njit(inline="always")
+def _stimulus(t, bcl, start, duration, amplitude):
+    tm = t - math.floor(t / bcl) * bcl
+    return amplitude if (tm >= start and tm <= start + duration) else 0.0
+
+
+@numba.njit(parallel=True, fastmath=_KERNEL_FASTMATH, cache=True)
+def pace_kernel(s, dt, nsteps, t_start, bcl, start, duration, amplitude, p, F, ct, rec,
+                rec_every):
+    for i in numba.prange(s.shape[1]):
+        for n in range(nsteps):
+            if rec_every > 0 and n % rec_every == 0:
+                for q in range(s.shape[0]):
+                    rec[n // rec_every, q, i] = s[q, i]
+            istim = _stimulus(t_start + n * dt, bcl, start, duration, amplitude)
+            _godunov_point(s, i, dt, p, F, ct[i], istim)
+
+'''
+
+
+# ---------------------------------------------------------------------------------------------
+# The disk cache of generated modules.
+def _digest(spec: ModelSpec) -> str:
+    h = hashlib.sha256()
+    h.update(pathlib.Path(__file__).read_bytes())
+    opts = {f.name: getattr(spec, f.name) for f in dataclasses.fields(spec) if f.name != "sources"}
+    h.update(repr(sorted(opts.items())).encode())
+    for s in spec.sources:
+        h.update(pathlib.Path(s).read_bytes())
+    try:
+        from importlib.metadata import version
+        h.update(version("gotranx").encode() + version("myokit").encode())
+    except Exception:           # not installed: only a cached module can be loaded
+        pass
+    return h.hexdigest()[:20]
+
+
+GENERATED_ROOT = kernel_cache.CACHE_ROOT.parent / "generated"
+_loaded: dict[str, object] = {}
+
+
+def compile_model(spec: ModelSpec):
+    """The generated module of `spec`: from memory, else from the cache folder, else generated
+    (myokit + gotranx + sympy, seconds) and written there atomically first."""
+    for s in spec.sources:
+        if not pathlib.Path(s).is_file():
+            raise CellModelError(f"cell model file {str(s)!r} does not exist")
+    key = f"{_safe(spec.name)}_{_digest(spec)}"
+    if key in _loaded:
+        return _loaded[key]
+    path = GENERATED_ROOT / f"{key}.py"
+    if not path.is_file():
+        text = generate_source(spec)
+        GENERATED_ROOT.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=GENERATED_ROOT, suffix=".tmp")
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        if not path.is_file():      # another process (an MPI rank) may have won the race
+            os.replace(tmp, path)
+        else:
+            os.unlink(tmp)
+    modname = f"emsolver_generated_{key}"
+    ispec = importlib.util.spec_from_file_location(modname, path)
+    module = importlib.util.module_from_spec(ispec)
+    sys.modules[modname] = module
+    ispec.loader.exec_module(module)
+    _loaded[key] = module
+    return module
+
+
+def _safe(name: str) -> str:
+    return "".join(c if c.isalnum() else "_" for c in name)
+
+
+# ---------------------------------------------------------------------------------------------
+def _field(value, n: int, name: str, lo=-np.inf, hi=np.inf, lo_open=False) -> np.ndarray:
+    arr = np.array(np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)))
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite")
+    if np.any(arr < lo) or np.any(arr > hi) or (lo_open and np.any(arr <= lo)):
+        rng = f"{'(' if lo_open else '['}{lo}, {hi}]"
+        raise ValueError(f"{name} must lie in {rng}, got min {arr.min()}, max {arr.max()}")
+    return arr
+
+
+# Ranges of the known fields (checked like TT06's)
+_FIELD_RANGES = {"Ko": dict(lo=0.0, lo_open=True), "f_atp": dict(lo=0.0, hi=1.0)}
+
+
+class GeneratedCell:
+    """A cell model from `compile_model(spec)` at `num_points` points, a drop-in for TT06
+    (base.CellModel and the cell protocol: name, calcium_index, cell_type_names,
+    region_fields, stretch).
+
+    Per-point fields (1-D float64, writable in place): one attribute per name in
+    `region_fields` (e.g. `Ko` [mM], `f_atp`), `stretch` (unused unless the model has
+    stretch-activated currents: these have none), `cell_type` (int8, code k =
+    cell_type_names[k]). `params`: {parameter name: value} over the model's defaults."""
+
+    def __init__(self, spec: ModelSpec, num_points: int, params: Mapping | None = None,
+                 cell_type=None, stretch=1.0, sac: bool = False, **fields):
+        if int(num_points) != num_points or num_points < 0:
+            raise ValueError(f"num_points must be a non-negative integer, got {num_points}")
+        n = int(num_points)
+        self._m = compile_model(spec)
+        m = self._m
+        self.spec = spec
+        self.name: str = m.NAME
+        self.state_names: tuple[str, ...] = m.STATE_NAMES
+        self.gates: tuple[str, ...] = m.GATES
+        self.calcium_index: int = m.CALCIUM_INDEX
+        self.cell_type_names: tuple[str, ...] = m.CELL_TYPE_NAMES
+        self.region_fields: tuple[str, ...] = m.FIELD_NAMES
+        if sac:
+            raise ValueError(f"{self.name} has no stretch-activated currents (sac=True)")
+        self.sac = False
+        unknown = set(fields) - set(self.region_fields)
+        if unknown:
+            raise ValueError(f"{self.name} has no field(s) {sorted(unknown)}; its fields are "
+                             f"{self.region_fields}")
+        for k, f in enumerate(self.region_fields):
+            value = fields.get(f, m.FIELD_DEFAULTS[k])
+            setattr(self, f, _field(value, n, f, **_FIELD_RANGES.get(f, {})))
+        self.stretch = _field(stretch, n, "stretch (lambda)", lo=0.0, lo_open=True)
+        self.cell_type = self._codes(self.cell_type_names[0] if cell_type is None
+                                     else cell_type, n)
+        self.params = dict(zip(m.PARAMETER_NAMES, m.PARAMETER_DEFAULTS.tolist()))
+        bad = set(params or {}) - set(self.params)
+        if bad:
+            raise ValueError(f"{self.name} has no parameter(s) {sorted(bad)}")
+        self.params.update(params or {})
+        self._p = np.array([self.params[k] for k in m.PARAMETER_NAMES], dtype=np.float64)
+        self.states = np.ascontiguousarray(m.INITIAL_STATES[self.cell_type].T)
+        self._zeros = np.zeros(n)
+
+    def _codes(self, cell_type, n: int) -> np.ndarray:
+        names = self.cell_type_names
+        if isinstance(cell_type, str):
+            if cell_type not in names:
+                raise ValueError(f"unknown cell type {cell_type!r}; expected one of {names}")
+            return np.full(n, names.index(cell_type), dtype=np.int8)
+        arr = np.asarray(cell_type)
+        if arr.dtype.kind in "US":
+            bad = sorted(set(arr.tolist()) - set(names))
+            if bad:
+                raise ValueError(f"unknown cell type(s) {bad}; expected one of {names}")
+            arr = np.array([names.index(c) for c in arr.tolist()])
+        if arr.shape != (n,):
+            raise ValueError(f"cell_type must be a string or have shape ({n},), got {arr.shape}")
+        if arr.size and (arr.min() < 0 or arr.max() >= len(names)):
+            raise ValueError(f"cell_type codes must lie in 0..{len(names) - 1} ({names})")
+        return np.ascontiguousarray(arr, dtype=np.int8)
+
+    @property
+    def num_points(self) -> int:
+        return self.states.shape[1]
+
+    # -- the state protocol (emsolver/state.py) ------------------------------------------------
+    def state(self) -> dict[str, np.ndarray]:
+        return {"states": self.states, "stretch": self.stretch}
+
+    def invalidate(self) -> None:
+        """Nothing cached between steps."""
+
+    def reset_history(self) -> None:
+        """Nothing cached between steps."""
+
+    def _fields(self):
+        n = self.num_points
+        out = []
+        for name in self.region_fields:
+            a = np.ascontiguousarray(getattr(self, name), dtype=np.float64)
+            if a.shape != (n,):
+                raise ValueError(f"{name} must have shape ({n},), got {a.shape}")
+            out.append(a)
+        ct = np.ascontiguousarray(self.cell_type, dtype=np.int8)
+        return tuple(out), ct
+
+    @staticmethod
+    def _check_dt(dt: float) -> float:
+        dt = float(dt)
+        if not dt > 0.0 or not math.isfinite(dt):
+            raise ValueError(f"dt must be positive and finite, got {dt}")
+        return dt
+
+    def step(self, v: np.ndarray, dt: float, iion_out: np.ndarray | None = None) -> None:
+        dt = self._check_dt(dt)
+        v = np.ascontiguousarray(v, dtype=np.float64)
+        if v.shape != (self.num_points,):
+            raise ValueError(f"v must have shape ({self.num_points},), got {v.shape}")
+        F, ct = self._fields()
+        want = iion_out is not None
+        if want and (iion_out.shape != v.shape or iion_out.dtype != np.float64):
+            raise ValueError("iion_out must be a float64 array shaped like v")
+        self._m.step_kernel(self.states, v, dt, self._p, F, ct, want,
+                            iion_out if want else self._zeros)
+
+    def step_godunov(self, dt: float, i_stim: np.ndarray | float = 0.0) -> None:
+        dt = self._check_dt(dt)
+        istim = np.ascontiguousarray(np.broadcast_to(np.asarray(i_stim, dtype=np.float64),
+                                                     (self.num_points,)))
+        F, ct = self._fields()
+        self._m.godunov_kernel(self.states, dt, self._p, F, ct, istim)
+
+    def ionic_current(self, v: np.ndarray, out: np.ndarray) -> None:
+        v = np.ascontiguousarray(v, dtype=np.float64)
+        if v.shape != (self.num_points,) or out.shape != v.shape or out.dtype != np.float64:
+            raise ValueError(f"v and out must be float64 arrays of shape ({self.num_points},)")
+        F, ct = self._fields()
+        self._m.iion_kernel(self.states, v, self._p, F, ct, out)
+
+    def pace(self, dt: float, nsteps: int, bcl: float = 1000.0, stim_start: float = 0.0,
+             stim_duration: float = 1.0, stim_amplitude: float = -52.0, t_start: float = 0.0,
+             record_every: int = 0) -> np.ndarray | None:
+        """As TT06.pace: nsteps of step_godunov under the periodic stimulus (on while
+        stim_start <= t mod bcl <= stim_start + stim_duration), in one compiled loop; with
+        record_every > 0 the states every record_every steps, the first at t_start."""
+        dt = self._check_dt(dt)
+        nsteps = int(nsteps)
+        if nsteps < 0 or bcl <= 0 or stim_duration < 0:
+            raise ValueError("nsteps >= 0, bcl > 0 and stim_duration >= 0 are required")
+        every = int(record_every)
+        nrec = -(-nsteps // every) if every > 0 else 0
+        rec = np.empty((nrec, len(self.state_names), self.num_points))
+        F, ct = self._fields()
+        self._m.pace_kernel(self.states, dt, nsteps, float(t_start), float(bcl),
+                            float(stim_start), float(stim_duration), float(stim_amplitude),
+                            self._p, F, ct, rec, every)
+        return rec if every > 0 else None
+
+    def state_row(self, name: str) -> np.ndarray:
+        return self.states[self.state_names.index(name)]
