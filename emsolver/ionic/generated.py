@@ -330,6 +330,7 @@ def generate_source(spec: ModelSpec) -> str:
     meta = [
         f"NAME = {spec.name!r}",
         f"STATE_NAMES = {tup(state_names)}",
+        f"STATE_QNAMES = {tup(s.qname() for s in states_mk)}",
         f"GATES = {tup(gates)}",
         f"PARAMETER_NAMES = {tup(p.name for p in params)}",
         f"PARAMETER_DEFAULTS = np.array({[float(p.value) for p in params]!r})",
@@ -544,6 +545,7 @@ class GeneratedCell:
         self.spec = spec
         self.name: str = m.NAME
         self.state_names: tuple[str, ...] = m.STATE_NAMES
+        self.state_qnames: tuple[str, ...] = m.STATE_QNAMES   # component.variable in the file
         self.gates: tuple[str, ...] = m.GATES
         self.calcium_index: int = m.CALCIUM_INDEX
         self.cell_type_names: tuple[str, ...] = m.CELL_TYPE_NAMES
