@@ -134,8 +134,14 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--beats", type=int, default=500)
     ap.add_argument("--ours", action="store_true", help="pace emsolver's model beside it")
+    ap.add_argument("--compare", action="store_true",
+                    help="no myokit: pace ours beside the stored reference (--out)")
     ap.add_argument("--out", default=str(OUT))
     args = ap.parse_args(argv)
+    if args.compare:
+        ref = json.loads(pathlib.Path(args.out).read_text())
+        compare(ref["cases"], ref["protocol"]["beats"])
+        return 0
     _mpi_include()
     import myokit
     cases = []
@@ -160,16 +166,21 @@ def main(argv=None) -> int:
     pathlib.Path(args.out).write_text(json.dumps(ref, indent=1) + "\n")
     print(f"wrote {args.out}")
     if args.ours:
-        print("\n| condition | biomarker | myokit (CVODE) | emsolver (dt 0.01) | difference |")
-        print("|---|---|---|---|---|")
-        for res in cases:
-            t0 = time.time()
-            ours = run_ours(res, args.beats)
-            for k in KEYS:
-                r, o = res["biomarkers"][k], ours[k]
-                print(f"| {res['name']} | {k} | {r:.6g} | {o:.6g} | {100 * (o / r - 1):+.3f} % |")
-            print(f"(ours: {time.time() - t0:.0f} s for {args.beats} beats)", file=sys.stderr)
+        compare(cases, args.beats)
     return 0
+
+
+def compare(cases: list[dict], beats: int) -> None:
+    """Print the table of ours against myokit's biomarkers (markdown)."""
+    print("\n| condition | biomarker | myokit (CVODE) | emsolver (dt 0.01) | difference |")
+    print("|---|---|---|---|---|")
+    for res in cases:
+        t0 = time.time()
+        ours = run_ours(res, beats)
+        for k in KEYS:
+            r, o = res["biomarkers"][k], ours[k]
+            print(f"| {res['name']} | {k} | {r:.6g} | {o:.6g} | {100 * (o / r - 1):+.3f} % |")
+        print(f"(ours: {time.time() - t0:.0f} s for {beats} beats)", file=sys.stderr, flush=True)
 
 
 if __name__ == "__main__":

@@ -90,32 +90,57 @@ def cmd_show_config(args) -> int:
     return 0
 
 
+class _CellInputError(SystemExit):
+    """Bad `emsolver cell` input: exit code 2 (as every subcommand's), the message its text."""
+
+    def __init__(self, message: str):
+        super().__init__(2)
+        self.message = message
+
+    def __str__(self) -> str:
+        return self.message
+
+
 def cmd_cell(args) -> int:
     from .ionic.cell import run_cell
+    if args.model == "file" and not args.file:
+        return _err("emsolver cell: error: --model file needs --file M.cellml (or M.ode)")
+    if args.file and args.model != "file":
+        return _err("emsolver cell: error: --file goes with --model file")
     try:
         res = run_cell(cell_type=args.cell_type, Ko=args.Ko, f_atp=args.f_atp,
                        stretch=args.stretch, sac=args.sac, bcl=args.bcl, beats=args.beats,
                        dt=args.dt, stim_amplitude=args.stim_amplitude,
-                       stim_duration=args.stim_duration, active=args.active, outdir=args.outdir)
-    except ValueError as e:
-        raise SystemExit(f"emsolver cell: error: {e}")
+                       stim_duration=args.stim_duration, active=args.active, outdir=args.outdir,
+                       model=args.model, file=args.file)
+    except ValueError as e:     # also CellModelError: a model file that cannot be used
+        logger.error(f"emsolver cell: error: {e}")
+        raise _CellInputError(f"emsolver cell: error: {e}") from None
     for k, v in res["biomarkers"].items():
         logger.info(f"{k:16s} {v:10.4g}")
     return 0
 
 
 def _cell_parser(sub) -> None:
-    p = sub.add_parser("cell", help="single-cell TT06 (+Land) run",
-                       description="Pace a single TT06 (+I_KATP, I_sac) cell.")
-    p.add_argument("--cell-type", default="epi", help="epi, endo or M")
-    p.add_argument("--Ko", type=float, default=5.4, help="extracellular K+ [mM]")
+    p = sub.add_parser("cell", help="single-cell run (TT06, ToR-ORd or a CellML file; +Land)",
+                       description="Pace a single cell: TT06 (+I_KATP, I_sac), ToR-ORd "
+                                   "(+I_KATP) or a CellML / gotranx .ode model.")
+    p.add_argument("--model", default="tt06", choices=["tt06", "torord", "file"],
+                   help="cell model (file: --file)")
+    p.add_argument("--file", default=None, help="the model file of --model file "
+                                                "(.cellml or gotranx .ode)")
+    p.add_argument("--cell-type", default=None,
+                   help="TT06: epi (default), endo or M; ToR-ORd: endo (default), epi or mid")
+    p.add_argument("--Ko", type=float, default=None,
+                   help="extracellular K+ [mM] (default: the model's, TT06 5.4, ToR-ORd 5)")
     p.add_argument("--f-atp", type=float, default=0.0, help="open K_ATP fraction (0.005 = 0.5%%)")
     p.add_argument("--stretch", type=float, default=1.0, help="fibre stretch lambda")
-    p.add_argument("--sac", action="store_true", help="include I_sac")
+    p.add_argument("--sac", action="store_true", help="include I_sac (TT06 only)")
     p.add_argument("--bcl", type=float, default=1000.0, help="cycle length [ms]")
     p.add_argument("--beats", type=int, default=10)
     p.add_argument("--dt", type=float, default=0.01, help="time step [ms]")
-    p.add_argument("--stim-amplitude", type=float, default=-52.0, help="[pA/pF]")
+    p.add_argument("--stim-amplitude", type=float, default=None,
+                   help="[pA/pF] (default: TT06 -52, otherwise the model file's)")
     p.add_argument("--stim-duration", type=float, default=1.0, help="[ms]")
     p.add_argument("--active", default=None, choices=["land2012", "land2017"])
     p.add_argument("--outdir", default=None, help="write traces.csv, biomarkers.json, cell.png")

@@ -129,3 +129,23 @@ _NO_V = """<?xml version='1.0' encoding='UTF-8'?>
   </component>
 </model>
 """
+
+
+def test_cli_user_model_and_bad_files(tmp_path):
+    """`emsolver cell --model file --file M.cellml`: the same outputs as for TT06 (every state,
+    no Ca_i here); an unreadable file or one without V is one error line and exit 2."""
+    from emsolver import cli
+    assert cli.main(["cell", "--model", "file", "--file", str(MS), "--beats", "1",
+                     "--stim-amplitude", "-50", "--outdir", str(tmp_path)]) == 0
+    assert (tmp_path / "traces.csv").read_text().splitlines()[0] == "t,V,h"
+    saved = (tmp_path / "biomarkers.json").read_text()
+    assert '"model": "file"' in saved and '"APD90"' in saved and "Ca_i" not in saved
+    bad = tmp_path / "bad.cellml"
+    bad.write_text("not xml")
+    no_v = tmp_path / "no_v.cellml"
+    no_v.write_text(_NO_V)
+    for path, match in ((bad, "could not be read"), (no_v, "no membrane potential")):
+        with pytest.raises(SystemExit) as e:
+            cli.main(["cell", "--model", "file", "--file", str(path)])
+        assert e.value.code == 2 and match in str(e.value)
+    assert cli.main(["cell", "--model", "file"]) == 2              # no --file

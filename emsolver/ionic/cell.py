@@ -1,12 +1,19 @@
-"""Single-cell driver: pace one TT06 cell (+ I_KATP, I_sac, optionally active tension) and report
-the last beat (`emsolver cell`, whose options are parsed in emsolver/cli.py).
+"""Single-cell driver: pace one cell (TT06 + I_KATP, I_sac; ToR-ORd with I_KATP; or a user's
+CellML / gotranx .ode model through emsolver/ionic/generated.py), optionally with active
+tension, and report the last beat (`emsolver cell`, whose options are parsed in
+emsolver/cli.py).
 
 The cell is paced from the CellML initial state at a fixed cycle length `bcl`, each beat's
 stimulus starting `stim_start` ms into the beat. All beats but the last run in one compiled
 loop (TT06.pace); the last one is recorded at every step. With an active model, Land is driven
 by the recorded Ca_i of every beat (isometric: lambda = stretch, dlambda/dt = 0), so it is
 stepped in Python, one call per time step, during the last `active_beats` beats only: its
-states forget their initial condition within ~1 beat (rates >= 5e-3 1/ms).
+states forget their initial condition within ~1 beat (rates >= 5e-3 1/ms). The cell hands it
+the state row `calcium_index` (Ca_i in mM, the unit of both models: TT06's Ca_i, ToR-ORd's cai).
+
+Settings left at None take the model's own: its first cell type (TT06 epi, ToR-ORd endo), its
+CellML Ko (5.4 mM TT06, 5 mM ToR-ORd) and stimulus amplitude (-52 uA/uF TT06 as before,
+-53 ToR-ORd's CellML; a user's model: its annotated amplitude, else -52).
 """
 from __future__ import annotations
 
@@ -18,9 +25,49 @@ import pathlib
 import numpy as np
 
 from emsolver.ionic.biomarkers import ap_biomarkers
-from emsolver.ionic.tt06 import CELL_TYPES, STATE_NAMES, TT06, TT06Parameters
+from emsolver.ionic.tt06 import TT06, TT06Parameters
 
 _ACTIVE = (None, "land2012", "land2017")
+MODELS = ("tt06", "torord", "file")
+_TT06_STIM = -52.0      # uA/uF, the driver's TT06 default since it exists
+
+
+def _cell_protocol(cell) -> tuple[int, tuple[str, ...], tuple[str, ...]]:
+    """(calcium_index, cell_type_names, region_fields) of a cell model. TT06 carries them
+    once the cell protocol of issue 28 item 1 is merged; until then they are TT06's here."""
+    if hasattr(cell, "calcium_index"):
+        return cell.calcium_index, cell.cell_type_names, cell.region_fields
+    from emsolver.ionic.tt06 import CELL_TYPES
+    return cell.state_names.index("Ca_i"), CELL_TYPES, ("Ko", "f_atp")
+
+
+def make_cell(model: str = "tt06", file=None, cell_type=None, Ko=None, f_atp: float = 0.0,
+              stretch: float = 1.0, sac: bool = False, params=None):
+    """One cell of `model` ("tt06", "torord" or "file" with `file` a CellML or .ode path),
+    with the model's defaults where an argument is None. Raises ValueError (CellModelError
+    for a model file that cannot be used) before any compute."""
+    if model not in MODELS:
+        raise ValueError(f"unknown cell model {model!r}; expected one of {MODELS}")
+    if (file is not None) != (model == "file"):
+        raise ValueError("a model file goes with model 'file' (and model 'file' needs one)")
+    if model == "tt06":
+        return TT06(1, params=params, cell_type="epi" if cell_type is None else cell_type,
+                    Ko=5.4 if Ko is None else Ko, f_atp=f_atp, stretch=stretch, sac=sac)
+    if model == "torord":
+        from emsolver.ionic.torord import ToRORd
+        return ToRORd(1, params=params, cell_type="endo" if cell_type is None else cell_type,
+                      Ko=5.0 if Ko is None else Ko, f_atp=f_atp, stretch=stretch, sac=sac)
+    from emsolver.ionic.generated import GeneratedCell, ModelSpec
+    path = pathlib.Path(file)
+    cell = GeneratedCell(ModelSpec(name=path.stem, sources=(str(path.resolve()),)), 1,
+                         params=params, cell_type=cell_type, stretch=stretch, sac=sac)
+    for name, value, default in (("Ko", Ko, None), ("f_atp", f_atp, 0.0)):
+        if value is not None and value != default:
+            if name not in cell.region_fields:
+                raise ValueError(f"{path.name} has no {name} (an oxmeta-annotated constant); "
+                                 f"its per-point fields are {cell.region_fields}")
+            setattr(cell, name, np.full(1, float(value)))
+    return cell
 
 
 def _make_active(name: str):
@@ -32,10 +79,8 @@ def _make_active(name: str):
     return Land2017(1)
 
 
-def _validate(cell_type, Ko, f_atp, stretch, bcl, beats, dt, stim_duration, stim_start, active):
-    if cell_type not in CELL_TYPES:
-        raise ValueError(f"unknown cell type {cell_type!r}; expected one of {CELL_TYPES}")
-    if not (math.isfinite(Ko) and Ko > 0):
+def _validate(Ko, f_atp, stretch, bcl, beats, dt, stim_duration, stim_start, active):
+    if Ko is not None and not (math.isfinite(Ko) and Ko > 0):
         raise ValueError(f"Ko must be a positive concentration in mM, got {Ko}")
     if not 0.0 <= f_atp <= 1.0:
         raise ValueError(f"f_atp is a fraction and must lie in [0, 1], got {f_atp}")
@@ -56,20 +101,29 @@ def _validate(cell_type, Ko, f_atp, stretch, bcl, beats, dt, stim_duration, stim
         raise ValueError(f"bcl ({bcl} ms) must be an integer multiple of dt ({dt} ms)")
 
 
-def run_cell(cell_type: str = "epi", Ko: float = 5.4, f_atp: float = 0.0, stretch: float = 1.0,
-             sac: bool = False, bcl: float = 1000.0, beats: int = 10, dt: float = 0.01,
-             stim_amplitude: float = -52.0, stim_duration: float = 1.0,
+def run_cell(cell_type: str | None = None, Ko: float | None = None, f_atp: float = 0.0,
+             stretch: float = 1.0, sac: bool = False, bcl: float = 1000.0, beats: int = 10,
+             dt: float = 0.01, stim_amplitude: float | None = None, stim_duration: float = 1.0,
              stim_start: float = 100.0, active: str | None = None,
-             params: TT06Parameters | None = None, outdir=None, active_beats: int = 2) -> dict:
+             params: TT06Parameters | dict | None = None, outdir=None, active_beats: int = 2,
+             model: str = "tt06", file=None) -> dict:
     """Pace one cell `beats` times and return {"t", "traces", "biomarkers"} for the last beat.
 
-    t [ms] runs from 0 at the start of the last beat; traces maps every TT06 state name (and
-    "T_A" [kPa] with an active model) to its samples at every step. biomarkers: V_rest, V_max
-    [mV], dVdt_max [V/s], APD50, APD90 [ms], Ca_i_diastolic, Ca_i_peak [uM], T_A_peak [kPa].
-    With outdir, writes traces.csv, biomarkers.json and cell.png there."""
-    _validate(cell_type, Ko, f_atp, stretch, bcl, beats, dt, stim_duration, stim_start, active)
-    cell = TT06(1, params=params, cell_type=cell_type, Ko=Ko, f_atp=f_atp, stretch=stretch,
-                sac=sac)
+    t [ms] runs from 0 at the start of the last beat; traces maps every state name of the
+    model (and "T_A" [kPa] with an active model) to its samples at every step. biomarkers:
+    V_rest, V_max [mV], dVdt_max [V/s], APD50, APD90 [ms], Ca_i_diastolic, Ca_i_peak [uM]
+    (if the model has a Ca_i), T_A_peak [kPa]. With outdir, writes traces.csv,
+    biomarkers.json and cell.png there. `model`, `file`: see make_cell."""
+    _validate(Ko, f_atp, stretch, bcl, beats, dt, stim_duration, stim_start, active)
+    cell = make_cell(model, file, cell_type=cell_type, Ko=Ko, f_atp=f_atp, stretch=stretch,
+                     sac=sac, params=params)
+    calcium, type_names, _ = _cell_protocol(cell)
+    if active and calcium < 0:
+        raise ValueError(f"{model} model has no Ca_i (in mM) to drive an active model")
+    cell_type = type_names[int(cell.cell_type[0])]
+    Ko = float(cell.Ko[0]) if hasattr(cell, "Ko") else None
+    if stim_amplitude is None:
+        stim_amplitude = _TT06_STIM if model == "tt06" else cell.stimulus_amplitude
     spb = int(round(bcl / dt))
     stim = dict(bcl=bcl, stim_start=stim_start, stim_duration=stim_duration,
                 stim_amplitude=stim_amplitude)
@@ -79,42 +133,47 @@ def run_cell(cell_type: str = "epi", Ko: float = 5.4, f_atp: float = 0.0, stretc
     t = np.arange(spb + 1) * dt
     tension = None
     if active:
-        model = _make_active(active)
+        contraction = _make_active(active)
         lam = np.array([stretch])
         zero = np.zeros(1)
         out = np.zeros(1)
         tension = np.empty(spb + 1)
         for b in range(n_active):
             last = b == n_active - 1
-            rec = np.empty((spb + 1, len(STATE_NAMES))) if last else None
+            rec = np.empty((spb + 1, len(cell.state_names))) if last else None
             for n in range(spb):
                 if last:
                     rec[n] = cell.states[:, 0]
-                    model.tension(lam, out)
+                    contraction.tension(lam, out)
                     tension[n] = out[0]
                 # same stimulus window as TT06.pace (CellML form, time within the beat)
                 on = stim_start <= n * dt <= stim_start + stim_duration
                 cell.step_godunov(dt, stim_amplitude if on else 0.0)
-                model.step(dt, cell.states[13].copy(), lam, zero)
+                contraction.step(dt, cell.states[calcium].copy(), lam, zero)
             if last:
                 rec[spb] = cell.states[:, 0]
-                model.tension(lam, out)
+                contraction.tension(lam, out)
                 tension[spb] = out[0]
         states = rec.T
     else:
         states = cell.pace(dt, spb + 1, record_every=1, **stim)[:, :, 0].T
-    traces = {name: states[k] for k, name in enumerate(STATE_NAMES)}
-    bm = ap_biomarkers(t, traces["V"], stim_start, traces["Ca_i"])
-    bm["Ca_i_diastolic"] *= 1e3   # mM -> uM
-    bm["Ca_i_peak"] *= 1e3
+    traces = {name: states[k] for k, name in enumerate(cell.state_names)}
+    bm = ap_biomarkers(t, states[0], stim_start, states[calcium] if calcium >= 0 else None)
+    if calcium >= 0:
+        bm["Ca_i_diastolic"] *= 1e3   # mM -> uM
+        bm["Ca_i_peak"] *= 1e3
     if tension is not None:
         traces["T_A"] = tension
         bm["T_A_peak"] = float(tension.max())
     result = {"t": t, "traces": traces, "biomarkers": bm,
+              "calcium": cell.state_names[calcium] if calcium >= 0 else None,
               "settings": dict(cell_type=cell_type, Ko=Ko, f_atp=f_atp, stretch=stretch,
                                sac=bool(sac), bcl=bcl, beats=int(beats), dt=dt,
                                stim_amplitude=stim_amplitude, stim_duration=stim_duration,
                                stim_start=stim_start, active=active)}
+    if model != "tt06":     # TT06's biomarkers.json stays as it was before other models
+        result["settings"].update(model=model, name=cell.name,
+                                  file=None if file is None else str(file))
     if outdir is not None:
         write_outputs(result, pathlib.Path(outdir))
     return result
@@ -138,17 +197,19 @@ def write_outputs(result: dict, outdir: pathlib.Path) -> None:
     tr = result["traces"]
     nrow = 3 if "T_A" in tr else 2
     fig, ax = plt.subplots(nrow, 1, sharex=True, figsize=(6, 2.2 * nrow))
-    ax[0].plot(result["t"], tr["V"])
+    ax[0].plot(result["t"], tr[names[0]])        # row 0 of every cell model: V
     ax[0].set_ylabel("V [mV]")
-    ax[1].plot(result["t"], tr["Ca_i"] * 1e3)
-    ax[1].set_ylabel("Ca_i [uM]")
+    calcium = result.get("calcium", "Ca_i")
+    if calcium is not None:
+        ax[1].plot(result["t"], tr[calcium] * 1e3)
+        ax[1].set_ylabel("Ca_i [uM]")
     if nrow == 3:
         ax[2].plot(result["t"], tr["T_A"])
         ax[2].set_ylabel("T_A [kPa]")
     ax[-1].set_xlabel("t [ms]")
     s = result["settings"]
-    ax[0].set_title(f"TT06 {s['cell_type']}, Ko {s['Ko']} mM, f_ATP {s['f_atp']}, "
-                    f"APD90 {result['biomarkers']['APD90']:.1f} ms", fontsize=9)
+    ax[0].set_title(f"{s.get('name', 'TT06')} {s['cell_type']}, Ko {s['Ko']} mM, "
+                    f"f_ATP {s['f_atp']}, APD90 {result['biomarkers']['APD90']:.1f} ms", fontsize=9)
     fig.tight_layout()
     fig.savefig(outdir / "cell.png", dpi=100)
     plt.close(fig)

@@ -18,7 +18,8 @@ it, e.g. into dK_i/dt in TT06 and ToR-ORd). Rush-Larsen, "where the model allows
 whose derivative is affine in y, f = a + b y with a, b free of y (through every intermediate;
 b = gotranx's diagonal Jacobian entry): y^{n+1} = y + f/b expm1(b dt), exact for frozen a and b
 (gotranx's forward_rush_larsen formula; forward Euler where |b| < 1e-8). Every such state of
-the model is a gate unless named in `euler_states`.
+the model is a gate unless named in `euler_states` or coupled both ways to another affine state
+(the occupancies of a Markov chain: forward Euler keeps their sum, see generate_source).
 
 Requirements on a model (else `CellModelError`, a ValueError the CLI reports with exit 2):
 a membrane potential state (oxmeta `membrane_voltage`, else myokit's guess) in mV, time in ms,
@@ -128,6 +129,10 @@ def _prepare(model, path: pathlib.Path, fields: Sequence[tuple[str, str]],
         raise CellModelError(f"{str(path)!r}: time is in {t.unit()}, not ms")
     stim = _by_oxmeta(model, "membrane_stimulus_current") or \
         myokit.lib.guess.stimulus_current(model)
+    amp = _by_oxmeta(model, "membrane_stimulus_current_amplitude")
+    if amp is None and stim is not None:
+        amp = myokit.lib.guess.stimulus_current_info(model).get("amplitude")
+    amplitude = float(amp.eval()) if amp is not None and amp.is_literal() else None
     comp = (stim or V).parent(myokit.Component)
     istim = comp.add_variable_allow_renaming(_ISTIM)
     istim.set_rhs(myokit.Number(0.0))
@@ -151,7 +156,7 @@ def _prepare(model, path: pathlib.Path, fields: Sequence[tuple[str, str]],
     cai = _by_oxmeta(model, "cytosolic_calcium_concentration")
     if cai is not None and (not cai.is_state() or not _unit_is(cai, myokit.parse_unit("mM"))):
         cai = None
-    return V, cai, found, ctvar
+    return V, cai, found, ctvar, amplitude
 
 
 # ---------------------------------------------------------------------------------------------
@@ -214,7 +219,8 @@ def generate_source(spec: ModelSpec) -> str:
 
     paths = [pathlib.Path(s) for s in spec.sources]
     model = _read_myokit(paths[0])
-    V, cai, fields, ctvar = _prepare(model, paths[0], spec.fields, spec.cell_type_parameter)
+    V, cai, fields, ctvar, amplitude = _prepare(model, paths[0], spec.fields,
+                                                spec.cell_type_parameter)
     states_mk = [V] + [s for s in model.states() if s is not V]
     init_rows = [[s.initial_value(True) for s in states_mk]]
     for p in paths[1:]:
@@ -253,15 +259,22 @@ def generate_source(spec: ModelSpec) -> str:
         raise CellModelError(f"{str(paths[0])!r}: dV/dt must be -(I_ion + I_stim) (the stimulus "
                              f"current's coefficient is {coef}, not -1)")
 
-    # Gates: states whose derivative is affine in themselves.
+    # Gates: states whose derivative is affine in themselves and that are not coupled both
+    # ways to another such state (a Markov chain: ToR-ORd's IKr C1, C2, C3, I, O). The
+    # Rush-Larsen step is exact for one linear ODE with frozen coefficients; applied state by
+    # state to a chain it breaks the conservation of its occupancies (their derivatives sum
+    # to 0, which forward Euler keeps exactly): ToR-ORd's C3 reached 1.01 after 50 beats at
+    # dt 0.01 and APD90 fell 5.6 % below CVODE's after 500 beats.
     jac = diagonal_jacobian(ode, remove_unused=True)
-    gates = []
-    for n, s in zip(state_names[1:], state_sym[1:]):
-        b = jac[n]
-        if b.is_zero or n in spec.euler_states:
-            continue
-        if not (b.free_symbols & _depends(assignments, {s})):
-            gates.append(n)
+    dependents = {n: _depends(assignments, {s}) for n, s in zip(state_names, state_sym)}
+    affine = [n for n in state_names[1:]
+              if not jac[n].is_zero and n not in spec.euler_states
+              and not (jac[n].free_symbols & dependents[n])]
+    reach = {n: {z for z in affine if z != n and der[n].symbol in dependents[z]}
+             for n in affine}
+    for _ in affine:                                     # transitive closure (few states)
+        reach = {n: r.union(*(reach[z] for z in r)) for n, r in reach.items()}
+    gates = [n for n in affine if not any(n in reach[z] for z in reach[n])]
     euler = [n for n in state_names[1:] if n not in gates]
 
     field_names = list(fields)
@@ -338,6 +351,7 @@ def generate_source(spec: ModelSpec) -> str:
         f"FIELD_DEFAULTS = {tup(float(v.eval()) for v in fields.values())}",
         f"CELL_TYPE_NAMES = {tup(spec.cell_type_names)}",
         f"CALCIUM_INDEX = {states_mk.index(cai) if cai is not None else -1}",
+        f"STIMULUS_AMPLITUDE = {amplitude!r}",
         f"INITIAL_STATES = np.array({[[float(x) for x in r] for r in init_rows]!r})",
     ]
     return "\n".join(src) + "\n\n" + "\n".join(meta) + "\n"
@@ -458,9 +472,15 @@ def pace_kernel(s, dt, nsteps, t_start, bcl, start, duration, amplitude, p, F, c
 
 # ---------------------------------------------------------------------------------------------
 # The disk cache of generated modules.
+# The generator's own source, read once at import: the code that generates is the code keyed
+# (an edit of this file while a process runs must not file the old code's output under the
+# new digest).
+_GENERATOR_SOURCE = pathlib.Path(__file__).read_bytes()
+
+
 def _digest(spec: ModelSpec) -> str:
     h = hashlib.sha256()
-    h.update(pathlib.Path(__file__).read_bytes())
+    h.update(_GENERATOR_SOURCE)
     opts = {f.name: getattr(spec, f.name) for f in dataclasses.fields(spec) if f.name != "sources"}
     h.update(repr(sorted(opts.items())).encode())
     for s in spec.sources:
@@ -547,7 +567,10 @@ class GeneratedCell:
         self.state_names: tuple[str, ...] = m.STATE_NAMES
         self.state_qnames: tuple[str, ...] = m.STATE_QNAMES   # component.variable in the file
         self.gates: tuple[str, ...] = m.GATES
-        self.calcium_index: int = m.CALCIUM_INDEX
+        self.calcium_index: int = m.CALCIUM_INDEX   # -1: no Ca_i state in mM
+        # the model file's stimulus amplitude [uA/uF], -52 if it has none (TT06's)
+        self.stimulus_amplitude: float = (-52.0 if m.STIMULUS_AMPLITUDE is None
+                                          else m.STIMULUS_AMPLITUDE)
         self.cell_type_names: tuple[str, ...] = m.CELL_TYPE_NAMES
         self.region_fields: tuple[str, ...] = m.FIELD_NAMES
         if sac:
