@@ -38,7 +38,8 @@ def test_one_kernel_three_cell_types():
     np.testing.assert_array_equal(c.states[0], [-88.7638, -89.14, -89.1704])
     assert c.state_names[c.calcium_index] == "cai" and c.region_fields == ("Ko", "f_atp")
     assert c.Ko.tolist() == [5.0] * 3 and c.f_atp.tolist() == [0.0] * 3
-    assert not {"C1", "C2", "C3", "I_", "O_"} & set(c.gates)    # IKr's Markov chain: Euler
+    # IKr's Markov chain: one backward Euler step together (keeps the occupancies' sum)
+    assert c.chains == (("C1", "C2", "C3", "I_", "O_"),) and not set(c.chains[0]) & set(c.gates)
     assert {"m", "h", "j", "d", "xs1", "Jrel_np"} <= set(c.gates)
     with pytest.raises(ValueError, match="no stretch-activated"):
         ToRORd(1, sac=True)
@@ -46,21 +47,46 @@ def test_one_kernel_three_cell_types():
         ToRORd(1, cell_type="M")
 
 
+def test_markov_chain_keeps_its_occupancy_and_is_stable_at_the_tissue_dt():
+    """The IMEX step (V held, as in tissue) at dt 0.1 ms, the default case.dt, over a recorded
+    beat: finite, and C1 + C2 + C3 + I + O stays 1 to round-off (forward Euler of the chain
+    diverged at dt 0.05; Rush-Larsen per state let the sum drift to 1.01 in 50 beats)."""
+    c = ToRORd(1)
+    rec = c.pace(DT, 100001, stim_duration=1.0 - DT / 2, stim_amplitude=-53.0,
+                 record_every=10)[:, :, 0]
+    tissue = ToRORd(1)
+    rows = [tissue.state_names.index(n) for n in tissue.chains[0]]
+    total0 = tissue.states[rows, 0].sum()
+    iion = np.zeros(1)
+    for k in range(rec.shape[0]):
+        tissue.step(rec[k, :1].copy(), 0.1, iion)
+    assert np.all(np.isfinite(tissue.states)) and np.isfinite(iion[0])
+    assert tissue.states[rows, 0].sum() == pytest.approx(total0, abs=1e-12)
+
+
 def test_region_fields_are_written_in_place():
-    """Ko and f_atp are read at every call: raising them in place moves I_ion as the
-    K+ currents say (more outward current at rest for both)."""
+    """Ko and f_atp are read at every call. At V = 0 (states of the CellML), f_atp = 0.1 adds
+    I_KATP = f_atp gkatp (ko/5)^0.24 / (1 + (A_atp/K_atp)^2) (V - E_K), E_K = RT/F ln(ko/ki)
+    (the CellML's I_katp component), to round-off; at rest (V held at -88.76 mV) Ko 12 mM
+    moves E_K to about -66 mV, turning I_K1 inward (the depolarisation of hyperkalaemia)."""
     c = ToRORd(2)
-    v = c.states[0].copy()
-    out = np.zeros(2)
-    c.ionic_current(v, out)
-    base = out.copy()
-    c.Ko[1] = 12.0
-    c.ionic_current(v, out)
-    assert out[0] == base[0] and out[1] > base[1] + 0.1
-    c.Ko[1] = 5.0
+    p = c.params
+    out, base = np.zeros(2), np.zeros(2)
+    v = np.zeros(2)
+    c.ionic_current(v, base)
     c.f_atp[1] = 0.1
     c.ionic_current(v, out)
-    assert out[0] == base[0] and out[1] > base[1] + 0.01
+    ki = c.state_row("ki")[1]
+    e_k = p["R"] * p["T"] / p["F"] * np.log(5.0 / ki)
+    i_katp = 0.1 * p["gkatp"] / (1 + (p["A_atp"] / p["K_atp"]) ** 2) * (0.0 - e_k)
+    assert out[0] == base[0]
+    assert out[1] - base[1] == pytest.approx(i_katp, rel=1e-9)
+    c.f_atp[1] = 0.0
+    v = c.states[0].copy()
+    c.ionic_current(v, base)
+    c.Ko[1] = 12.0
+    c.ionic_current(v, out)
+    assert out[0] == base[0] and out[1] < base[1] - 10.0
 
 
 @pytest.mark.parametrize("case", REFERENCE["cases"], ids=lambda c: c["name"])
@@ -89,7 +115,7 @@ def test_coupled_to_land_through_cai(active):
     """Land driven by ToR-ORd's cai (mM, the unit both Land models take): a twitch. The
     driver hands the active model the row calcium_index; its peak Ca_i is ToR-ORd's (~0.4 uM
     for endo), and the tension peaks after the calcium, as a twitch does."""
-    res = cell_driver.run_cell(model="torord", beats=1, dt=0.05, active=active, active_beats=1)
+    res = cell_driver.run_cell(model="torord", beats=1, dt=0.01, active=active, active_beats=1)
     tr, bm = res["traces"], res["biomarkers"]
     assert res["calcium"] == "cai" and 0.3 < bm["Ca_i_peak"] < 0.6        # uM
     assert bm["T_A_peak"] > 1.0

@@ -18,8 +18,9 @@ it, e.g. into dK_i/dt in TT06 and ToR-ORd). Rush-Larsen, "where the model allows
 whose derivative is affine in y, f = a + b y with a, b free of y (through every intermediate;
 b = gotranx's diagonal Jacobian entry): y^{n+1} = y + f/b expm1(b dt), exact for frozen a and b
 (gotranx's forward_rush_larsen formula; forward Euler where |b| < 1e-8). Every such state of
-the model is a gate unless named in `euler_states` or coupled both ways to another affine state
-(the occupancies of a Markov chain: forward Euler keeps their sum, see generate_source).
+the model is a gate unless named in `euler_states` or coupled both ways to another affine state:
+the occupancies of a Markov chain (ToR-ORd's IKr) take one backward Euler step together, with
+their rates at V^n (see generate_source).
 
 Requirements on a model (else `CellModelError`, a ValueError the CLI reports with exit 2):
 a membrane potential state (oxmeta `membrane_voltage`, else myokit's guess) in mV, time in ms,
@@ -263,8 +264,8 @@ def generate_source(spec: ModelSpec) -> str:
     # ways to another such state (a Markov chain: ToR-ORd's IKr C1, C2, C3, I, O). The
     # Rush-Larsen step is exact for one linear ODE with frozen coefficients; applied state by
     # state to a chain it breaks the conservation of its occupancies (their derivatives sum
-    # to 0, which forward Euler keeps exactly): ToR-ORd's C3 reached 1.01 after 50 beats at
-    # dt 0.01 and APD90 fell 5.6 % below CVODE's after 500 beats.
+    # to 0): ToR-ORd's C3 reached 1.01 after 50 beats at dt 0.01 and APD90 fell 5.6 % below
+    # CVODE's after 500 beats.
     jac = diagonal_jacobian(ode, remove_unused=True)
     dependents = {n: _depends(assignments, {s}) for n, s in zip(state_names, state_sym)}
     affine = [n for n in state_names[1:]
@@ -275,7 +276,15 @@ def generate_source(spec: ModelSpec) -> str:
     for _ in affine:                                     # transitive closure (few states)
         reach = {n: r.union(*(reach[z] for z in r)) for n, r in reach.items()}
     gates = [n for n in affine if not any(n in reach[z] for z in reach[n])]
-    euler = [n for n in state_names[1:] if n not in gates]
+    # The chains: linear in their occupancies y, f = A y + c with A, c frozen over a step
+    # (V^n). Backward Euler, (I - dt A) y^{n+1} = y^n + dt c, keeps their sum (the columns of
+    # A sum to 0) and is stable at any dt (forward Euler's IKr chain blew up at dt 0.05 ms).
+    chains = []
+    for n in affine:
+        if n not in gates and not any(n in c for c in chains):
+            chains.append([z for z in affine if z == n or (z in reach[n] and n in reach[z])])
+    chained = {n for c in chains for n in c}
+    euler = [n for n in state_names[1:] if n not in gates and n not in chained]
 
     field_names = list(fields)
     field_sym = {sym[gname(v)]: k for k, v in enumerate(fields.values())}
@@ -311,14 +320,22 @@ def generate_source(spec: ModelSpec) -> str:
     gate_targets = []
     for n in gates:
         gate_targets += [(f"f_{n}", der[n].expr), (f"b_{n}", jac[n])]
+    for c in chains:
+        for a in c:
+            gate_targets.append((f"f_{a}", der[a].expr))
+            gate_targets += [(f"A_{a}__{b}", _total_derivative(assignments, der[a].symbol,
+                                                               sym[b])) for b in c]
     src = [_HEADER.format(name=spec.name)]
     src.append(_POINT_DECORATOR)
     src.append("def _gates_point(s, i, V, dt, p, F, ct, istim):")
-    src.append('    """Rush-Larsen step of the gates at point i, all other states held."""')
-    src += body(gate_targets, True) if gates else []
+    src.append('    """Rush-Larsen step of the gates (backward Euler of the Markov chains) at '
+               'point i, all other states held."""')
+    src += body(gate_targets, True) if gate_targets else []
     for n in gates:
         k = state_names.index(n)
         src.append(f"    s[{k}, i] = _rush_larsen(s[{k}, i], f_{n}, b_{n}, dt)")
+    for c in chains:
+        src += ["    " + ln for ln in _backward_euler_lines(c, state_names)]
     src.append("    return\n\n")
     # 2. the other states, forward Euler with the new gates
     src.append(_POINT_DECORATOR)
@@ -345,6 +362,7 @@ def generate_source(spec: ModelSpec) -> str:
         f"STATE_NAMES = {tup(state_names)}",
         f"STATE_QNAMES = {tup(s.qname() for s in states_mk)}",
         f"GATES = {tup(gates)}",
+        f"CHAINS = {tuple(tuple(c) for c in chains)!r}",
         f"PARAMETER_NAMES = {tup(p.name for p in params)}",
         f"PARAMETER_DEFAULTS = np.array({[float(p.value) for p in params]!r})",
         f"FIELD_NAMES = {tup(field_names)}",
@@ -364,6 +382,30 @@ def _quiet_gotranx() -> None:
 
     import structlog
     structlog.configure(wrapper_class=structlog.make_filtering_bound_logger(logging.ERROR))
+
+
+def _backward_euler_lines(chain: list[str], state_names: list[str]) -> list[str]:
+    """Straight-line code for (I - dt A) y_new = y + dt (f - A y) over the chain's states
+    (f_<a>, A_<a>__<b> and the m_<a> states already computed), by Gaussian elimination
+    without pivoting: I - dt A is column diagonally dominant for a rate matrix A (off-diagonal
+    rates >= 0, each column summing to 0), so no pivot vanishes."""
+    k = len(chain)
+    out = []
+    for r, a in enumerate(chain):
+        ay = " + ".join(f"A_{a}__{b} * m_{b}" for b in chain)
+        out.append(f"r{r} = m_{a} + dt * (f_{a} - ({ay}))")
+        for c, b in enumerate(chain):
+            out.append(f"M{r}_{c} = {1.0 if r == c else 0.0!r} - dt * A_{a}__{b}")
+    for piv in range(k):
+        for r in range(piv + 1, k):
+            out.append(f"q = M{r}_{piv} / M{piv}_{piv}")
+            out += [f"M{r}_{c} -= q * M{piv}_{c}" for c in range(piv + 1, k)]
+            out.append(f"r{r} -= q * r{piv}")
+    for r in reversed(range(k)):
+        rest = "".join(f" - M{r}_{c} * y{c}" for c in range(r + 1, k))
+        out.append(f"y{r} = (r{r}{rest}) / M{r}_{r}")
+    out += [f"s[{state_names.index(a)}, i] = y{r}" for r, a in enumerate(chain)]
+    return out
 
 
 def _istim_qname(model) -> str:
@@ -567,6 +609,7 @@ class GeneratedCell:
         self.state_names: tuple[str, ...] = m.STATE_NAMES
         self.state_qnames: tuple[str, ...] = m.STATE_QNAMES   # component.variable in the file
         self.gates: tuple[str, ...] = m.GATES
+        self.chains: tuple[tuple[str, ...], ...] = m.CHAINS   # backward Euler together
         self.calcium_index: int = m.CALCIUM_INDEX   # -1: no Ca_i state in mM
         # the model file's stimulus amplitude [uA/uF], -52 if it has none (TT06's)
         self.stimulus_amplitude: float = (-52.0 if m.STIMULUS_AMPLITUDE is None
