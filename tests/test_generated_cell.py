@@ -53,9 +53,12 @@ def test_generated_tt06_has_the_protocol(tt06_pair):
 
 def test_generated_tt06_equals_hand_kernel(tt06_pair):
     """A 1000 ms beat at dt 0.01 (Godunov, stimulus at 10 ms): every state within 1e-7 of
-    its range and V within 1e-5 mV (measured: 5.6e-7 mV; the per-step differences, ~1e-15
-    relative from the formulas' different arrangement, are amplified through the upstroke),
-    sampled every 0.1 ms. Then one IMEX step (V held) from 10 states of that beat: equal to
+    its range and V within 1e-5 mV, sampled every 0.1 ms (measured: 5.7e-7 mV). The two agree
+    to ~1e-15 per step except where V passes within 0.03 mV of 15 mV, the removable
+    singularity of the I_CaL GHK factor: there the CellML patches it by linear interpolation
+    over [14.999, 15.001] mV (and gotranx by a Taylor series within 0.027 mV), the hand kernel by
+    the exact limit's series (|x| < 1e-4), ~1e-9 apart; before the upstroke reaches 15 mV the
+    beats agree to 1e-10 mV. Then one IMEX step (V held) from 10 states of the beat: equal to
     1e-12 relative, and so are the I_ion the step and ionic_current return."""
     gen, hand = tt06_pair
     kw = dict(stim_start=10.0, record_every=10)
@@ -64,6 +67,9 @@ def test_generated_tt06_equals_hand_kernel(tt06_pair):
     assert rh[:, 0].max() > 30.0 and rh[-1, 0] < -80.0          # a whole action potential
     scale = np.abs(rh).max(axis=0)
     assert np.abs(rg[:, 0] - rh[:, 0]).max() < 1e-5
+    # the first 20 ms (samples every 0.1 ms): upstroke and spike, V jumping over 15 mV; the
+    # notch first dwells near 15 mV at ~22.8 ms
+    assert np.abs(rg[:200, 0] - rh[:200, 0]).max() < 1e-10
     assert (np.abs(rg - rh) / scale).max() < 1e-7
     for k in range(0, rh.shape[0], rh.shape[0] // 10):
         gen.states[:, 0] = rh[k]

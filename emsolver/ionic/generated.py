@@ -595,10 +595,15 @@ class GeneratedCell:
     Per-point fields (1-D float64, writable in place): one attribute per name in
     `region_fields` (e.g. `Ko` [mM], `f_atp`), `stretch` (unused unless the model has
     stretch-activated currents: these have none), `cell_type` (int8, code k =
-    cell_type_names[k]). `params`: {parameter name: value} over the model's defaults."""
+    cell_type_names[k]). `params`: {parameter name: value} over the model's defaults.
+    The stimulus of step_godunov and pace enters the model's own stimulus variable, i.e.
+    wherever its equations send it (TT06's and ToR-ORd's CellML: also into dK_i/dt, TT06's
+    stim_in_Ki=True); `step` (the tissue's, where the stimulus is the PDE's I_app) has none.
+    stim_in_Ki=False (TT06's tissue keyword) forbids a membrane stimulus instead."""
 
     def __init__(self, spec: ModelSpec, num_points: int, params: Mapping | None = None,
-                 cell_type=None, stretch=1.0, sac: bool = False, **fields):
+                 cell_type=None, stretch=1.0, sac: bool = False, stim_in_Ki: bool = True,
+                 **fields):
         if int(num_points) != num_points or num_points < 0:
             raise ValueError(f"num_points must be a non-negative integer, got {num_points}")
         n = int(num_points)
@@ -619,6 +624,7 @@ class GeneratedCell:
         if sac:
             raise ValueError(f"{self.name} has no stretch-activated currents (sac=True)")
         self.sac = False
+        self.stim_in_Ki = bool(stim_in_Ki)
         unknown = set(fields) - set(self.region_fields)
         if unknown:
             raise ValueError(f"{self.name} has no field(s) {sorted(unknown)}; its fields are "
@@ -704,6 +710,8 @@ class GeneratedCell:
         dt = self._check_dt(dt)
         istim = np.ascontiguousarray(np.broadcast_to(np.asarray(i_stim, dtype=np.float64),
                                                      (self.num_points,)))
+        if not self.stim_in_Ki and np.any(istim != 0.0):
+            raise ValueError("stim_in_Ki=False: this cell takes no membrane stimulus")
         F, ct = self._fields()
         self._m.godunov_kernel(self.states, dt, self._p, F, ct, istim)
 
@@ -724,6 +732,8 @@ class GeneratedCell:
         nsteps = int(nsteps)
         if nsteps < 0 or bcl <= 0 or stim_duration < 0:
             raise ValueError("nsteps >= 0, bcl > 0 and stim_duration >= 0 are required")
+        if not self.stim_in_Ki and stim_amplitude != 0.0:
+            raise ValueError("stim_in_Ki=False: this cell takes no membrane stimulus")
         every = int(record_every)
         nrec = -(-nsteps // every) if every > 0 else 0
         rec = np.empty((nrec, len(self.state_names), self.num_points))

@@ -34,6 +34,6 @@ class ToRORd(GeneratedCell):
     """ToR-ORd fkatp at `num_points` points; TT06's constructor keywords (base.CellModel)."""
 
     def __init__(self, num_points: int, params=None, cell_type="endo", Ko=5.0, f_atp=0.0,
-                 stretch=1.0, sac: bool = False):
+                 stretch=1.0, sac: bool = False, stim_in_Ki: bool = True):
         super().__init__(SPEC, num_points, params=params, cell_type=cell_type, stretch=stretch,
-                         sac=sac, Ko=Ko, f_atp=f_atp)
+                         sac=sac, stim_in_Ki=stim_in_Ki, Ko=Ko, f_atp=f_atp)
