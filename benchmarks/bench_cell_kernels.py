@@ -50,7 +50,8 @@ def ns_per_cell_step(make, n: int, steps: int, repeat: int) -> tuple[float, floa
     that the points are not all at rest)."""
     cell = make(n)
     one = make(1)
-    rec = one.pace(0.01, 40000, stim_start=0.0, record_every=40)[:, :, 0]    # 1000 states
+    rec = one.pace(0.01, 40000, stim_start=0.0, stim_amplitude=-52.0,
+                   record_every=40)[:, :, 0]                               # 1000 states
     cell.states[:] = rec[np.arange(n) % rec.shape[0]].T
     v = cell.states[0].copy()
     iion = np.zeros(n)
@@ -62,7 +63,7 @@ def ns_per_cell_step(make, n: int, steps: int, repeat: int) -> tuple[float, floa
             cell.step(v, 0.01, iion)
 
     t_step = _best(run_step, repeat)
-    t_pace = _best(lambda: cell.pace(0.01, steps, stim_start=0.0), repeat)
+    t_pace = _best(lambda: cell.pace(0.01, steps, stim_start=0.0, stim_amplitude=-52.0), repeat)
     return 1e9 * t_step / (n * steps), 1e9 * t_pace / (n * steps)
 
 
@@ -71,7 +72,7 @@ def beat_difference() -> tuple[float, float]:
     hand = TT06(1, lut=False)
     kick = TT06(1, lut=False)
     kick.states[0] += 1e-13
-    kw = dict(stim_start=10.0, record_every=1)
+    kw = dict(stim_start=10.0, stim_amplitude=-52.0, record_every=1)
     rg, rh, rk = (m.pace(0.01, 100000, **kw)[:, 0, 0] for m in (gen, hand, kick))
     return float(np.abs(rg - rh).max()), float(np.abs(rk - rh).max())
 

@@ -61,7 +61,7 @@ def test_generated_tt06_equals_hand_kernel(tt06_pair):
     beats agree to 1e-10 mV. Then one IMEX step (V held) from 10 states of the beat: equal to
     1e-12 relative, and so are the I_ion the step and ionic_current return."""
     gen, hand = tt06_pair
-    kw = dict(stim_start=10.0, record_every=10)
+    kw = dict(stim_start=10.0, stim_amplitude=-52.0, record_every=10)
     rg = gen.pace(0.01, 100000, **kw)[:, :, 0]
     rh = hand.pace(0.01, 100000, **kw)[:, :, 0]
     assert rh[:, 0].max() > 30.0 and rh[-1, 0] < -80.0          # a whole action potential

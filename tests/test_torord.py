@@ -38,6 +38,7 @@ def test_one_kernel_three_cell_types():
     np.testing.assert_array_equal(c.states[0], [-88.7638, -89.14, -89.1704])
     assert c.state_names[c.calcium_index] == "cai" and c.region_fields == ("Ko", "f_atp")
     assert c.Ko.tolist() == [5.0] * 3 and c.f_atp.tolist() == [0.0] * 3
+    assert c.stimulus_amplitude == -53.0                      # the CellML's, pace's default
     # IKr's Markov chain: one backward Euler step together (keeps the occupancies' sum)
     assert c.chains == (("C1", "C2", "C3", "I_", "O_"),) and not set(c.chains[0]) & set(c.gates)
     assert {"m", "h", "j", "d", "xs1", "Jrel_np"} <= set(c.gates)

@@ -723,12 +723,15 @@ class GeneratedCell:
         self._m.iion_kernel(self.states, v, self._p, F, ct, out)
 
     def pace(self, dt: float, nsteps: int, bcl: float = 1000.0, stim_start: float = 0.0,
-             stim_duration: float = 1.0, stim_amplitude: float = -52.0, t_start: float = 0.0,
-             record_every: int = 0) -> np.ndarray | None:
+             stim_duration: float = 1.0, stim_amplitude: float | None = None,
+             t_start: float = 0.0, record_every: int = 0) -> np.ndarray | None:
         """As TT06.pace: nsteps of step_godunov under the periodic stimulus (on while
         stim_start <= t mod bcl <= stim_start + stim_duration), in one compiled loop; with
-        record_every > 0 the states every record_every steps, the first at t_start."""
+        record_every > 0 the states every record_every steps, the first at t_start.
+        stim_amplitude None: the model file's (`stimulus_amplitude`; ToR-ORd -53 uA/uF)."""
         dt = self._check_dt(dt)
+        if stim_amplitude is None:
+            stim_amplitude = self.stimulus_amplitude
         nsteps = int(nsteps)
         if nsteps < 0 or bcl <= 0 or stim_duration < 0:
             raise ValueError("nsteps >= 0, bcl > 0 and stim_duration >= 0 are required")
