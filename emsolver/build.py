@@ -55,6 +55,7 @@ from .fibres.sources import (at_quadrature_points, file_source, ldrb_source, lv_
 from .geometry import Geometry
 from .geometry.box import box_source
 from .geometry.sources import lv_ellipsoid_source, mesh_file_source
+from .ionic.torord import ToRORd
 from .ionic.tt06 import TT06, TT06Parameters
 from .linear_solver import LinearSolver
 from .mechanics import Fixed, MechanicsSolver, PinnedPoint, Pressure, Roller, Spring
@@ -237,7 +238,9 @@ def _tt06_parameters(cell: CellConfig) -> TT06Parameters:
 # The one list of cell models (cell.model names them). A new model is a class of the cell
 # protocol and an entry here; "file" (a user's CellML through a generated kernel) is refused
 # until its path is registered under that name.
-CELL_MODELS = {"tt06": CellModelEntry(TT06, _tt06_parameters)}
+CELL_MODELS = {"tt06": CellModelEntry(TT06, _tt06_parameters),
+               # ToR-ORd fkatp through the generated path: the CellML's own parameters
+               "torord": CellModelEntry(ToRORd, lambda cell: None)}
 USER_MODEL = "file"   # cell.model for a user's CellML file (cell.file)
 
 
@@ -261,6 +264,10 @@ def check_cell(cfg: RunConfig) -> type:
         raise ConfigError(f"cell.file = {c.file!r}: only read with cell.model = "
                           f"{USER_MODEL!r} (cell.model is {c.model!r})")
     model = CELL_MODELS[c.model].model
+    if cfg.feedback.sac and not getattr(model, "has_sac", True):
+        raise ConfigError(f"case.scenario = {cfg.case.scenario!r} needs the stretch-activated "
+                          f"current I_sac, which the {model.name} cell model does not have; "
+                          "use S1 or S2 with it")
     cell_type_code(model, c.cell_type, "cell.cell_type")
     for i, r in enumerate(cfg.regions):
         if r.cell_type is not None:

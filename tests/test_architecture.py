@@ -96,7 +96,8 @@ def _cell_model_facts():
         if params is not None:
             names.add(getattr(params, "__name__", str(params)).lower())
         modules.add(cls.__module__)
-        states |= set(cls.state_names)
+        # a generated model knows its states once built (a hand kernel: on the class)
+        states |= set(getattr(cls, "state_names", None) or cls(1).state_names)
         layers |= set(cls.cell_type_names)
     return names, modules, states, layers
 

@@ -57,18 +57,22 @@ def test_every_entry_carries_the_cell_protocol():
     for key, entry in CELL_MODELS.items():
         cls = entry.model
         assert cls.name == key
-        assert cls.state_names[cls.calcium_index] == "Ca_i"
         assert all(isinstance(n, str) for n in cls.cell_type_names) and cls.cell_type_names
         n = 3
+        sac = getattr(cls, "has_sac", True)
         model = cls(n, params=entry.parameters(load_config(None).cell),
                     cell_type=np.arange(n, dtype=np.int8) % len(cls.cell_type_names),
-                    **{f: np.full(n, 0.5) for f in cls.region_fields}, sac=True,
+                    **{f: np.full(n, 0.5) for f in cls.region_fields}, sac=sac,
                     stim_in_Ki=False)
+        # Ca_i in mM, the active model's input (TT06 "Ca_i"; ToR-ORd's CellML "cai")
+        assert model.state_names[model.calcium_index].lower().split(".")[-1] in ("ca_i", "cai")
         assert model.cell_type.dtype == np.int8 and model.stretch.shape == (n,)
         for f in cls.region_fields:
             arr = getattr(model, f)
             assert arr.dtype == np.float64 and arr.shape == (n,) and arr.flags.writeable
-        assert model.pace(0.02, 10) is None and np.isfinite(model.states).all()
+        # pre-pacing paces a cell whose stimulus is carried by K+ (the constructor's default)
+        paced = cls(n, cell_type=model.cell_type)
+        assert paced.pace(0.02, 10) is None and np.isfinite(paced.states).all()
     assert TT06.cell_type_names == ("epi", "endo", "M") and TT06.region_fields == ("Ko", "f_atp")
     # code k means cell_type_names[k]: the string and the code build the same cell
     for k, layer in enumerate(TT06.cell_type_names):
@@ -147,3 +151,20 @@ def test_a_model_the_loop_never_named_runs_as_its_numerics(registered):
         have, want = (a.x.array if isinstance(a, fem.Function) else a for a in (have, want))
         assert np.array_equal(have, want), name
     assert MPI.COMM_WORLD.allreduce(float(ref.electrics.v.x.array.max()), MPI.MAX) > 0.0
+
+
+@pytest.mark.serial
+def test_torord_runs_in_tissue_and_refuses_the_stretch_activated_scenarios():
+    """cell.model = "torord" (the generated ToR-ORd fkatp): a tiny box in S2 steps with finite
+    states and resting near its CellML resting potential; S3/S4 (I_sac) is one ConfigError."""
+    with pytest.raises(ConfigError, match="I_sac, which the torord cell model does not have"):
+        check_cell(load_config(None, TINY + ["cell.model=torord"]))
+    cfg = load_config(None, [o for o in TINY if not o.startswith("case.scenario")] +
+                      ["cell.model=torord", "case.scenario=S2", "cell.Ko=5.0", "regions=[]"])
+    solver = build_solver(cfg)
+    assert solver.cell.name == "ToR-ORd" and type(solver.cell).name == "torord"
+    v0 = solver.cell.states[0].copy()
+    assert np.all((-95.0 < v0) & (v0 < -85.0))
+    for _ in range(20):
+        solver.step()
+    assert np.isfinite(solver.cell.states).all()

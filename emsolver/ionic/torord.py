@@ -33,6 +33,12 @@ SPEC = ModelSpec(
 class ToRORd(GeneratedCell):
     """ToR-ORd fkatp at `num_points` points; TT06's constructor keywords (base.CellModel)."""
 
+    # what the registry reads before anything is built (build.check_cell)
+    name = "torord"
+    cell_type_names = CELL_TYPES
+    region_fields = ("Ko", "f_atp")
+    has_sac = False          # no stretch-activated current: scenarios S1 and S2 only
+
     def __init__(self, num_points: int, params=None, cell_type="endo", Ko=5.0, f_atp=0.0,
                  stretch=1.0, sac: bool = False, stim_in_Ki: bool = True):
         super().__init__(SPEC, num_points, params=params, cell_type=cell_type, stretch=stretch,
