@@ -84,3 +84,23 @@ class ActiveModel(Protocol):
     def invalidate(self) -> None: ...
 
     def reset_history(self) -> None: ...
+
+
+def cell_type_codes(cell_type, n: int, names: tuple[str, ...]) -> np.ndarray:
+    """The int8 layer codes of n points (code k = names[k]) from one layer name, an array of
+    names, or an array of codes; ValueError naming the model's layers otherwise."""
+    if isinstance(cell_type, str):
+        if cell_type not in names:
+            raise ValueError(f"unknown cell type {cell_type!r}; expected one of {names}")
+        return np.full(n, names.index(cell_type), dtype=np.int8)
+    arr = np.asarray(cell_type)
+    if arr.dtype.kind in "US":
+        bad = sorted(set(arr.tolist()) - set(names))
+        if bad:
+            raise ValueError(f"unknown cell type(s) {bad}; expected one of {names}")
+        arr = np.array([names.index(c) for c in arr.tolist()])
+    if arr.shape != (n,):
+        raise ValueError(f"cell_type must be a string or have shape ({n},), got {arr.shape}")
+    if arr.size and (arr.min() < 0 or arr.max() >= len(names)):
+        raise ValueError(f"cell_type codes must lie in 0..{len(names) - 1} ({names})")
+    return np.ascontiguousarray(arr, dtype=np.int8)

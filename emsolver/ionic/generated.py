@@ -42,6 +42,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from .. import kernel_cache
+from .base import cell_type_codes
 
 __all__ = ["CellModelError", "ModelSpec", "GeneratedCell", "compile_model", "generate_source"]
 
@@ -633,8 +634,8 @@ class GeneratedCell:
             value = fields.get(f, m.FIELD_DEFAULTS[k])
             setattr(self, f, _field(value, n, f, **_FIELD_RANGES.get(f, {})))
         self.stretch = _field(stretch, n, "stretch (lambda)", lo=0.0, lo_open=True)
-        self.cell_type = self._codes(self.cell_type_names[0] if cell_type is None
-                                     else cell_type, n)
+        self.cell_type = cell_type_codes(self.cell_type_names[0] if cell_type is None
+                                         else cell_type, n, self.cell_type_names)
         self.params = dict(zip(m.PARAMETER_NAMES, m.PARAMETER_DEFAULTS.tolist()))
         bad = set(params or {}) - set(self.params)
         if bad:
@@ -643,24 +644,6 @@ class GeneratedCell:
         self._p = np.array([self.params[k] for k in m.PARAMETER_NAMES], dtype=np.float64)
         self.states = np.ascontiguousarray(m.INITIAL_STATES[self.cell_type].T)
         self._zeros = np.zeros(n)
-
-    def _codes(self, cell_type, n: int) -> np.ndarray:
-        names = self.cell_type_names
-        if isinstance(cell_type, str):
-            if cell_type not in names:
-                raise ValueError(f"unknown cell type {cell_type!r}; expected one of {names}")
-            return np.full(n, names.index(cell_type), dtype=np.int8)
-        arr = np.asarray(cell_type)
-        if arr.dtype.kind in "US":
-            bad = sorted(set(arr.tolist()) - set(names))
-            if bad:
-                raise ValueError(f"unknown cell type(s) {bad}; expected one of {names}")
-            arr = np.array([names.index(c) for c in arr.tolist()])
-        if arr.shape != (n,):
-            raise ValueError(f"cell_type must be a string or have shape ({n},), got {arr.shape}")
-        if arr.size and (arr.min() < 0 or arr.max() >= len(names)):
-            raise ValueError(f"cell_type codes must lie in 0..{len(names) - 1} ({names})")
-        return np.ascontiguousarray(arr, dtype=np.int8)
 
     @property
     def num_points(self) -> int:

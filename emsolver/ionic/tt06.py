@@ -42,6 +42,7 @@ import numba
 import numpy as np
 
 from .. import kernel_cache
+from .base import cell_type_codes
 
 kernel_cache.install()   # before the kernels: cached by source content, not path
 
@@ -671,24 +672,6 @@ def _pace_kernel(s, dt, nsteps, t_start, bcl, start, duration, amplitude, p, Ko,
 
 
 # ---------------------------------------------------------------------------------------------
-def _cell_type_codes(cell_type, n: int) -> np.ndarray:
-    if isinstance(cell_type, str):
-        if cell_type not in CELL_TYPES:
-            raise ValueError(f"unknown cell type {cell_type!r}; expected one of {CELL_TYPES}")
-        return np.full(n, CELL_TYPES.index(cell_type), dtype=np.int8)
-    arr = np.asarray(cell_type)
-    if arr.dtype.kind in "US":
-        bad = sorted(set(arr.tolist()) - set(CELL_TYPES))
-        if bad:
-            raise ValueError(f"unknown cell type(s) {bad}; expected one of {CELL_TYPES}")
-        arr = np.array([CELL_TYPES.index(c) for c in arr.tolist()])
-    if arr.shape != (n,):
-        raise ValueError(f"cell_type must be a string or have shape ({n},), got {arr.shape}")
-    if arr.size and (arr.min() < 0 or arr.max() > 2):
-        raise ValueError("cell_type codes must be 0 (epi), 1 (endo) or 2 (M)")
-    return np.ascontiguousarray(arr, dtype=np.int8)
-
-
 def _field(value, n: int, name: str, lo: float = -np.inf, hi: float = np.inf,
            lo_open: bool = False) -> np.ndarray:
     arr = np.array(np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)))
@@ -729,7 +712,7 @@ class TT06:
         self.params = TT06Parameters() if params is None else params
         if not isinstance(self.params, TT06Parameters):
             raise ValueError("params must be a TT06Parameters instance")
-        self.cell_type = _cell_type_codes(cell_type, n)
+        self.cell_type = cell_type_codes(cell_type, n, CELL_TYPES)
         self.Ko = _field(Ko, n, "Ko [mM]", lo=0.0, lo_open=True)
         self.f_atp = _field(f_atp, n, "f_atp", lo=0.0, hi=1.0)
         self.stretch = _field(stretch, n, "stretch (lambda)", lo=0.0, lo_open=True)
