@@ -10,13 +10,11 @@ RUN apt-get update \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /work/emsolver
 COPY . .
-# scripts/provision sees dolfinx 0.9 in this python3 and only makes the venv (editable install).
+# scripts/provision sees dolfinx 0.9 in this python3, makes the venv (editable install) and
+# compiles the numba kernels and the default case's forms into the image's caches, on all the
+# build's cores (python -m emsolver.precompile). Both caches are keyed by the CPU: they are
+# reused where the image runs on the kind of CPU it was built on; elsewhere the first command
+# compiles them again (precompile's stamps name the CPU). A failure there is not fatal.
 RUN scripts/provision
-# Compile the numba kernels and the forms once into the image's caches (both keyed by the CPU:
-# they are reused where the image runs on the kind of CPU it was built on, else rebuilt).
-# Optional: a failure here only costs the first run its compile time.
-RUN scripts/run emsolver run demos/cases/paper_default.toml --set case.t_end=0.2 \
-        --output /tmp/emsolver-warm --quiet --force \
-    || echo "warm-up skipped: the first run will compile the kernels"; rm -rf /tmp/emsolver-warm
 ENV OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl=self,sm
 CMD ["make", "demo"]

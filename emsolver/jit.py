@@ -12,29 +12,20 @@ after this CPU's model and instruction-set flags.
 """
 from __future__ import annotations
 
-import hashlib
 import pathlib
-import platform
 
 from dolfinx import fem
 from dolfinx.jit import get_options
+
+from .kernel_cache import cpu_tag
 
 FLAGS = ["-O3", "-march=native", "-fno-math-errno", "-fno-trapping-math", "-fassociative-math",
          "-freciprocal-math", "-fno-signed-zeros", "-ffp-contract=fast", "-g0"]
 
 
-def _cpu_tag() -> str:
-    try:
-        lines = pathlib.Path("/proc/cpuinfo").read_text().splitlines()
-        text = "\n".join(sorted({ln for ln in lines if ln.startswith(("model name", "flags"))}))
-    except OSError:
-        text = platform.processor() or platform.machine()
-    return hashlib.sha1(text.encode()).hexdigest()[:12]
-
-
 JIT_OPTIONS = {
     "cffi_extra_compile_args": FLAGS,
-    "cache_dir": str(pathlib.Path(get_options()["cache_dir"]) / f"native-{_cpu_tag()}"),
+    "cache_dir": str(pathlib.Path(get_options()["cache_dir"]) / f"native-{cpu_tag()}"),
 }
 
 

@@ -28,11 +28,10 @@ import functools
 import hashlib
 import os
 import pathlib
+import platform
 import tempfile
 
-from numba.core import caching
-
-__all__ = ["CACHE_ROOT", "ContentKeyedLocator", "install", "source_digest"]
+__all__ = ["CACHE_ROOT", "ContentKeyedLocator", "cpu_tag", "install", "source_digest"]
 
 _PACKAGE_DIR = pathlib.Path(__file__).resolve().parent
 
@@ -45,6 +44,19 @@ def _cache_root() -> pathlib.Path:
 
 
 CACHE_ROOT = _cache_root()
+
+
+@functools.lru_cache(maxsize=None)
+def cpu_tag() -> str:
+    """A short key of this CPU (model name and instruction-set flags): compiled code is filed
+    under it where the compiler does not check the CPU itself (jit.py's FFCx folder) and
+    keys precompile.py's stamps. Light: no numba or dolfinx import."""
+    try:
+        lines = pathlib.Path("/proc/cpuinfo").read_text().splitlines()
+        text = "\n".join(sorted({ln for ln in lines if ln.startswith(("model name", "flags"))}))
+    except OSError:
+        text = platform.processor() or platform.machine()
+    return hashlib.sha1(text.encode()).hexdigest()[:12]
 
 
 @functools.lru_cache(maxsize=None)    # once per file and process, not per kernel (15 in tt06)
@@ -121,6 +133,7 @@ def install() -> None:
     for benchmarks/bench_run_cost.py)."""
     if os.environ.get("EMSOLVER_KERNEL_CACHE", "content") == "path":
         return
+    from numba.core import caching   # here: the digests and cpu_tag need no numba import
     classes = caching.CacheImpl._locator_classes
     if ContentKeyedLocator not in classes:
         classes.insert(0, ContentKeyedLocator)

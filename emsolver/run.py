@@ -37,6 +37,7 @@ from .log import logger
 from .maps import ActivationMaps
 from .prepace import prepace_cells
 from .probes import PointProbes
+from .progress import Progress as _Progress
 
 
 def versions() -> dict:
@@ -51,23 +52,6 @@ def versions() -> dict:
             "ufl": _ufl.__version__, "petsc4py": petsc4py.__version__, "numba": numba.__version__,
             "numpy": np.__version__, "python": sys.version.split()[0],
             "platform": platform.platform(), "mpi_size": MPI.COMM_WORLD.size}
-
-
-class _Progress:
-    """One log line every ~5 % of the run, with the ETA."""
-
-    def __init__(self, t_end, enabled=True):
-        self.on = enabled
-        self.t_end, self.t0, self.next = t_end, time.perf_counter(), 0.0
-
-    def __call__(self, t, extra=""):
-        if not self.on or t < self.next:
-            return
-        self.next = t + 0.05 * self.t_end
-        el = time.perf_counter() - self.t0
-        eta = el * (self.t_end - t) / t if t > 0 else float("nan")
-        logger.info(f"  t = {t:8.2f} / {self.t_end:.0f} ms  {100 * t / self.t_end:5.1f} %  "
-                    f"elapsed {el:7.1f} s  ETA {eta:7.1f} s {extra}")
 
 
 def run_case(cfg: RunConfig, outdir: str | Path, comm: MPI.Comm = MPI.COMM_WORLD,
