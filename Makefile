@@ -7,7 +7,7 @@ test:        ## host checks of scripts/run, then the whole suite on 1 and 2 MPI 
 	$(RUN) scripts/test-all
 demo:        ## the paper's default case; pictures in results/demo/
 	$(RUN) python demos/paper_default.py --output results/demo
-provision:   ## only build/refresh the environment
+provision:   ## only build/refresh the environment and precompile the kernels (python -m emsolver.precompile)
 	scripts/provision
 shell:       ## an interactive shell inside the environment
 	$(RUN) bash

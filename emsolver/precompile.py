@@ -106,11 +106,11 @@ class Task:
 
 
 TASKS = (
-    Task("tt06.pace", tt06_pace, 41.0, ("ionic/tt06.py",), "numba"),
-    Task("tt06.godunov", tt06_godunov, 36.0, ("ionic/tt06.py",), "numba"),
-    Task("tt06.step", tt06_step, 12.0, ("ionic/tt06.py",), "numba"),
-    Task("active", active_models, 4.5, ("active/land.py", "active/land2017.py"), "numba"),
-    Task("forms.default_case", default_case_forms, 4.0, ("jit.py", "../forms"), "forms",
+    Task("tt06.pace", tt06_pace, 37.0, ("ionic/tt06.py",), "numba"),
+    Task("tt06.godunov", tt06_godunov, 35.0, ("ionic/tt06.py",), "numba"),
+    Task("tt06.step", tt06_step, 16.0, ("ionic/tt06.py",), "numba"),
+    Task("active", active_models, 2.5, ("active/land.py", "active/land2017.py"), "numba"),
+    Task("forms.default_case", default_case_forms, 2.0, ("jit.py", "../forms"), "forms",
          after=("tt06.step", "active")),
 )
 
