@@ -13,6 +13,7 @@ import dataclasses
 import hashlib
 import importlib.util
 import math
+import os
 import pathlib
 
 import numba
@@ -34,34 +35,38 @@ I_CAI = STATE_NAMES.index("Ca_i")
 # --------------------------------------------------------------------------------------------
 # gotranx reference code generated from the CellML
 @pytest.fixture(scope="session")
-def cellml_code(tt06_data, request):
+def cellml_code(tt06_data):
     """{cell type: module} of gotranx NumPy code: `hybrid_rush_larsen` (RL for the 12 gates,
     forward Euler for V, concentrations and R', i.e. our scheme up to the ordering) and
     `forward_generalized_rush_larsen` (fenicsx-beat's scheme, our v_scheme="rush_larsen" for V).
 
-    Generated from the CellML by gotranx (myokit import + sympy, ~5 s per file) into pytest's
-    cache folder, keyed by the CellML content and the gotranx version, so that a rerun reuses
-    it; delete .pytest_cache or change either input to regenerate."""
+    Generated from the CellML by gotranx (myokit import + sympy, ~5 s per file) into the user
+    cache ($XDG_CACHE_HOME/emsolver/tt06_gotranx, as the kernels: a new clone on this machine,
+    the CI's, reuses it, and it needs no pytest cache provider), keyed by the CellML content,
+    the gotranx version and the generator's arguments; change any of them to regenerate."""
     gotranx = pytest.importorskip("gotranx")
     from gotranx.cli.gotran2py import get_code
     from gotranx.codegen.python import Format
     from gotranx.myokit import cellml_to_gotran
     from gotranx.schemes import Scheme
 
-    out = pathlib.Path(request.config.cache.mkdir("tt06_gotranx"))
+    xdg = os.environ.get("XDG_CACHE_HOME") or str(pathlib.Path.home() / ".cache")
+    out = pathlib.Path(xdg) / "emsolver" / "tt06_gotranx"
+    out.mkdir(parents=True, exist_ok=True)
     mods = {}
     schemes = [Scheme.hybrid_rush_larsen, Scheme.forward_generalized_rush_larsen]
     for ct in ("epi", "endo", "M"):
         cellml = tt06_data / f"ten_tusscher_model_2006_{ct}.cellml"
         key = hashlib.sha256(cellml.read_bytes() + gotranx.__version__.encode()
-                             + str(schemes).encode()).hexdigest()[:12]
+                             + str(schemes).encode() + str(GATES).encode()).hexdigest()[:12]
         py = out / f"tt06_{ct}_{key}.py"
         if not py.exists():
-            ode_file = out / f"{ct}.ode"
+            ode_file = out / f"{ct}_{key}.{os.getpid()}.ode"   # per process: runs share out
             cellml_to_gotran(cellml).save(ode_file)
             code = get_code(gotranx.load_ode(ode_file), scheme=schemes, stiff_states=GATES,
                             format=Format.none)
-            tmp = py.with_suffix(".tmp")
+            ode_file.unlink()
+            tmp = py.with_suffix(f".{os.getpid()}.tmp")
             tmp.write_text(code)
             tmp.replace(py)   # atomic: a concurrent run never sees half a file
         spec = importlib.util.spec_from_file_location(f"cellml_tt06_{ct}_{key}", py)
