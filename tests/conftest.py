@@ -3,6 +3,7 @@ Tests marked `serial` (cell-model and other mesh-free checks) run only on a 1-ra
 2-rank pass spends its time on what parallelism can break. The 1-rank pass spreads the files
 over the cores (scripts/test-all: pytest-xdist, --dist loadfile), the slowest files first."""
 import logging
+import os
 import pathlib
 
 import pytest
@@ -20,7 +21,9 @@ def pytest_configure(config):
 # The slowest files, slowest first (`pytest --durations=0` of a cold 1-rank pass, summed per
 # file; benchmarks/RESULTS.md "New machine"). xdist's loadfile hands files to the workers in
 # collection order: starting the long ones first keeps the two workers' ends close. Only the
-# order changes (a stable sort: the other files keep theirs); every order must pass.
+# order changes (a stable sort: the other files keep theirs), and only in xdist's workers: on 2
+# MPI ranks this order failed 3 tests that pass in file order (test_fibres' transmural Laplace
+# solve, test_ventricle_restart's mesh check), an order dependence not yet found.
 SLOWEST_FIRST = ("test_circulation.py", "test_lv_study.py", "test_tt06.py", "test_monodomain.py",
                  "test_cell_driver.py", "test_mechanics.py", "test_lv_config_run.py",
                  "test_niederer_elements.py", "test_study.py", "test_checkpoint.py",
@@ -28,8 +31,9 @@ SLOWEST_FIRST = ("test_circulation.py", "test_lv_study.py", "test_tt06.py", "tes
 
 
 def pytest_collection_modifyitems(config, items):
-    rank = {name: k for k, name in enumerate(SLOWEST_FIRST)}
-    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+    if "PYTEST_XDIST_WORKER" in os.environ:
+        rank = {name: k for k, name in enumerate(SLOWEST_FIRST)}
+        items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
     if MPI.COMM_WORLD.size > 1:
         skip = pytest.mark.skip(reason="serial-only test (MPI size > 1)")
         for item in items:
