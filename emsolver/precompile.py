@@ -67,6 +67,17 @@ def tt06_step() -> None:
     cell.ionic_current(v, out)
 
 
+def torord() -> None:
+    """ToR-ORd fkatp through the generated path: the gotranx code generation (~30 s, cached by
+    the CellML's digest) and its kernels (step, pace)."""
+    import numpy as np
+    from .ionic.torord import ToRORd
+    cell, v, out = ToRORd(2), np.full(2, -88.0), np.empty(2)
+    cell.step(v, 0.02, out)
+    cell.ionic_current(v, out)
+    cell.pace(0.02, 2)
+
+
 def active_models() -> None:
     """Land 2012 and Land 2017: step, tension, passive tension."""
     import numpy as np
@@ -110,6 +121,7 @@ TASKS = (
     Task("tt06.godunov", tt06_godunov, 35.0, ("ionic/tt06.py",), "numba"),
     Task("tt06.step", tt06_step, 16.0, ("ionic/tt06.py",), "numba"),
     Task("active", active_models, 2.5, ("active/land.py", "active/land2017.py"), "numba"),
+    Task("torord", torord, 45.0, ("ionic/generated.py", "ionic/torord.py"), "numba"),
     Task("forms.default_case", default_case_forms, 2.0, ("jit.py", "../forms"), "forms",
          after=("tt06.step", "active")),
 )
