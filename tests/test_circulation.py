@@ -317,15 +317,17 @@ def test_newton_krylov_gives_the_direct_answer_with_fewer_factorisations(formula
     assert results[True][1] < results[False][1]
 
 
-@pytest.mark.parametrize("formulation", ["p2", "taylor-hood"])
-def test_iterative_linear_solver_gives_the_direct_answer(formulation):
+def test_iterative_linear_solver_gives_the_direct_answer():
     """The bordered Newton with an iterative linear solver (Newton-Krylov on the bordered
-    system, preconditioned by the multigrid / Schur fieldsplit of the kept K): over a steep
-    tension ramp the pressures are the direct solver's to the tolerances, on 1 and 2 ranks."""
+    system, preconditioned by the Schur fieldsplit of the kept K): over a steep tension ramp
+    the pressures are the direct solver's to the tolerances, on 1 and 2 ranks. Taylor-Hood,
+    the path that scales: with the LV's stiff penalty (p2, K/C = 500) GAMG is too weak for
+    the initial inflation on 2 ranks (benchmarks/RESULTS.md, AMG against the penalty's
+    stiffness), so `auto` keeps a penalty direct."""
     from emsolver.linear_solver import LinearSolver
     results = {}
     for kind in ("direct", "iterative"):
-        infos, constrained = isovolumic_ramp(formulation, STEEP, reuse_jacobian=True,
+        infos, constrained = isovolumic_ramp("taylor-hood", STEEP, reuse_jacobian=True,
                                              linear_solver=LinearSolver(kind))
         results[kind] = np.array([i.pressure for i in infos])
         if kind == "iterative":
