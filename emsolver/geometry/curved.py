@@ -107,10 +107,13 @@ def refined_by_gmsh(gmsh, comm: MPI.Comm, times: int, gdim: int = 3):
     second-order nodes), distributed by gmshio: (mesh, facet tags). Collective."""
     from dolfinx.io import gmshio
 
+    from .partition import reproducible_cell_partitioner
+
     if isinstance(times, bool) or not isinstance(times, int) or times < 1:
         raise ValueError(f"refined_by_gmsh: times must be an integer >= 1, got {times!r}")
     if gmsh is not None:
         for _ in range(times):
             gmsh.model.mesh.refine()
-    mesh, _, tags = gmshio.model_to_mesh(gmsh.model if gmsh else None, comm, 0, gdim=gdim)
+    mesh, _, tags = gmshio.model_to_mesh(gmsh.model if gmsh else None, comm, 0, gdim=gdim,
+                                         partitioner=reproducible_cell_partitioner())
     return mesh, tags

@@ -200,6 +200,8 @@ def _meshes(shape: LVEllipsoid, unit: str, comm: MPI.Comm, refinement: int):
         raise ValueError(f"LV ellipsoid: unit must be one of {sorted(UNIT_SCALE)}, got {unit!r}")
     from dolfinx.io import gmshio
 
+    from .partition import reproducible_cell_partitioner
+
     from .curved import check_not_inverted, refined_by_gmsh
 
     with gmsh_model("lv_ellipsoid", comm) as gmsh:
@@ -212,7 +214,8 @@ def _meshes(shape: LVEllipsoid, unit: str, comm: MPI.Comm, refinement: int):
         error = comm.bcast(error, root=0)
         if error is not None:
             raise RuntimeError(f"LV ellipsoid: gmsh failed: {error}")
-        meshes = [gmshio.model_to_mesh(gmsh.model if gmsh else None, comm, 0, gdim=3)[::2]]
+        meshes = [gmshio.model_to_mesh(gmsh.model if gmsh else None, comm, 0, gdim=3,
+                                            partitioner=reproducible_cell_partitioner())[::2]]
         if refinement:
             meshes.append(refined_by_gmsh(gmsh, comm, refinement, gdim=3))
     out = []

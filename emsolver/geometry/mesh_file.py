@@ -134,6 +134,8 @@ def _read_msh(path, comm, refinement=0):
     (refined `refinement` times by gmsh first)."""
     from dolfinx.io import gmshio
 
+    from .partition import reproducible_cell_partitioner
+
     from .curved import refined_by_gmsh
 
     # A scratch model: gmsh.open must not touch a caller's other models.
@@ -159,7 +161,8 @@ def _read_msh(path, comm, refinement=0):
             mesh, tags = refined_by_gmsh(gmsh, comm, refinement, gdim=gdim)
         else:
             mesh, _, tags = gmshio.model_to_mesh(gmsh.model if gmsh else None, comm, 0,
-                                                 gdim=gdim)
+                                                 gdim=gdim,
+                                                 partitioner=reproducible_cell_partitioner())
     return mesh, tags, physical
 
 
