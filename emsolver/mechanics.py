@@ -638,13 +638,9 @@ class MechanicsSolver:
         # mode (see _assemble_jacobian): "every" iteration (Newton), "first", or "keep"
         self._jac_mode, self._built_this_solve = mode, False
         self.snes.setTolerances(max_it=max_it)
-        try:
-            self.snes.solve(None, self._x)
-        except PETSc.Error:
-            # e.g. MUMPS refusing a singular tangent (INFOG -10) mid-continuation: a failed
-            # try like any other, which the load continuation retries at a smaller step
-            return PETSc.SNES.ConvergedReason.DIVERGED_LINEAR_SOLVE, \
-                self.snes.getIterationNumber()
+        # (a PETSc error is not caught here: raised on one rank only, catching it would let
+        # that rank run ahead of the others, which then wait in a collective for ever)
+        self.snes.solve(None, self._x)
         self.krylov_iterations += self.snes.getLinearSolveIterations()
         return self.snes.getConvergedReason(), self.snes.getIterationNumber()
 

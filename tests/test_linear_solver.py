@@ -34,6 +34,7 @@ def test_iterative_gives_the_direct_answer(formulation):
         assert getattr(iterative, name) == pytest.approx(getattr(direct, name), rel=1e-8)
 
 
+@pytest.mark.serial   # a property of the preconditioner; 2 ranks = 1 rank is tested above
 def test_krylov_iterations_per_newton_step_stay_flat_under_refinement():
     """Taylor-Hood, 6 mm -> 4 mm (about 2.7x the unknowns): Krylov iterations per Newton step
     grow by less than the 1.5x the issue allows (measured: 17.5 -> 17.0 on 1 rank)."""
