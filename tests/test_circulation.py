@@ -511,6 +511,7 @@ def test_two_ranks_equal_one_rank(formulation):
     assert out[0] == pytest.approx(out[1], rel=1e-8)
 
 
+@pytest.mark.skipif(COMM.size == 1, reason="compares this run's ranks with one rank")
 def test_newton_krylov_on_two_ranks_equals_one_rank():
     """The bordered GMRES partitioned (the pressure update on the last rank) gives the
     pressures of the same mesh on one rank."""

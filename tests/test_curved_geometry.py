@@ -113,6 +113,7 @@ def test_base_closure_is_exact_for_a_curved_endocardium(lv):
     assert abs(V((0.0, 0.0, 6.0)) - v0) > 1.0       # off the plane it is not closed
 
 
+@pytest.mark.skipif(COMM.size == 1, reason="compares this run's ranks with one rank")
 def test_two_ranks_give_the_volumes_of_one():
     shape = LVEllipsoid(mesh_size=6.0, order=2)
     here = volumes(lv_ellipsoid(shape, unit="mm", comm=COMM))

@@ -238,9 +238,10 @@ def test_quasi_static_viscous_creep_against_the_ode():
     assert lam_ode(t_end)[0] > 1.1               # a large stretch: the law's nonlinearity
 
 
+@pytest.mark.skipif(MPI.COMM_WORLD.size == 1, reason="compares this run's ranks with one rank")
 def test_two_ranks_give_the_serial_history():
     """The bar (viscous, rho_inf = 0.8) on COMM_WORLD and on COMM_SELF: the same tip history
-    to the Newton tolerance (on 1 rank trivially)."""
+    to the Newton tolerance."""
     dt = 0.4
     kw = {"rho_inf": 0.8, "eta": 1.0, "amplitude": 1e-4}
     _, _, tip, e = _vibrating_bar(MPI.COMM_WORLD, dt, 8, **kw)

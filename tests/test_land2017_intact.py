@@ -21,10 +21,19 @@ from emsolver.ionic.cell import run_cell
 STIM = 100.0     # ms, run_cell's stimulus start within the beat
 
 
-def _twitch(active):
-    r = run_cell(active=active, beats=10, dt=0.02, active_beats=2)
-    t, ta = r["t"], r["traces"]["T_A"]
-    return float(ta.max()), float(t[np.argmax(ta)] - STIM), float(ta[0])
+def _replayed_peak(model, cai, dt):
+    """Peak isometric tension of `model` on the Ca_i transient `cai`, replayed twice (the
+    first pass forgets the model's initial state). The cell does not feel the tension (TT06
+    + Land is one-way coupled at lambda = 1), so this is the model run beside the cell."""
+    out, peak, lam, zero = np.zeros(1), 0.0, np.ones(1), np.zeros(1)
+    cai = cai.reshape(-1, 1)
+    for sweep in range(2):
+        for c in cai[:-1]:
+            model.step(dt, c, lam, zero)
+            if sweep:
+                model.tension(lam, out)
+                peak = max(peak, out[0])
+    return peak
 
 
 def test_intact_is_the_default_and_skinned_is_the_ode_set():
@@ -66,7 +75,9 @@ def test_config_preset_per_model():
 
 @pytest.mark.serial   # a check of the numbers; 2 ranks = 1 rank is tested apart
 def test_tt06_twitch_amplitudes():
-    peak_i, ttp_i, rest_i = _twitch("land2017")          # the intact default
+    r = run_cell(active="land2017", beats=10, dt=0.02, active_beats=2)   # the intact default
+    t, ta = r["t"], r["traces"]["T_A"]
+    peak_i, ttp_i, rest_i = float(ta.max()), float(t[np.argmax(ta)] - STIM), float(ta[0])
     print(f"Land 2017 intact: peak T_A {peak_i:.2f} kPa, {ttp_i:.0f} ms after the stimulus, "
           f"diastolic {rest_i:.3f} kPa")
     # A twitch activates part of the maximal tension T_ref h(1) = 120 kPa: CaTRPN peaks near
@@ -76,21 +87,12 @@ def test_tt06_twitch_amplitudes():
     assert 100.0 < ttp_i < 250.0        # human isometric twitch: peak 0.1-0.25 s after the AP
     assert rest_i < 0.01 * peak_i       # relaxed at diastole
 
-    # the skinned set on the same Ca_i transient (the last beat's, replayed twice: the first
-    # pass forgets the initial state), isometric as in the cell driver
-    r = run_cell(active="land2017", beats=10, dt=0.02, active_beats=2)
+    # the other sets on the same Ca_i transient (the last beat's), isometric as in the cell driver
     cai = r["traces"]["Ca_i"]
-    m = make_active_model("land2017", 1, preset="skinned")
-    out, peak_s = np.zeros(1), 0.0
-    for sweep in range(2):
-        for c in cai[:-1]:
-            m.step(0.02, c, 1.0, 0.0)
-            if sweep:
-                m.tension(1.0, out)
-                peak_s = max(peak_s, out[0])
+    peak_s = _replayed_peak(make_active_model("land2017", 1, preset="skinned"), cai, 0.02)
     assert peak_s < 1.0                 # the issue's 0.63 kPa: Ca_i << Ca50 = 2.5 uM
-
-    peak_12 = _twitch("land2012")[0]
+    peak_12 = _replayed_peak(make_active_model("land2012", 1), cai, 0.02)
+    print(f"skinned {peak_s:.3f} kPa, Land 2012 {peak_12:.2f} kPa")
     assert abs(peak_12 - 24.0) < 1.0    # docs/models.md: "about 24 kPa" (TT06 set)
 
 

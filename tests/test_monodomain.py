@@ -348,6 +348,7 @@ def _activation_map(comm, cell_type):
     return X[order], T[order]
 
 
+@pytest.mark.skipif(MPI.COMM_WORLD.size == 1, reason="compares this run's ranks with one rank")
 @pytest.mark.parametrize("cell_type", ["quad", "triangle"])
 def test_activation_times_independent_of_ranks(comm, cell_type):
     """The same problem on COMM_WORLD and on COMM_SELF (serial, on every rank) gives the same

@@ -120,6 +120,7 @@ def test_laplace_transmural_converges_under_refinement(lv_meshes):
     assert 0.05 < np.abs(t[2] - 0.5).mean() < 0.15      # Laplace vs Land: a modelling gap
 
 
+@pytest.mark.skipif(MPI.COMM_WORLD.size == 1, reason="compares this run's ranks with one rank")
 def test_two_ranks_give_the_serial_coordinates():
     """The coordinates at each rank's nodes equal those of the whole mesh solved on one rank
     (an unrefined mesh: gmsh makes it on one rank, so both runs have the same cells)."""

@@ -173,6 +173,9 @@ def _tension_kernel(s, lam, p, tension_scale, out):
 
 def as_points(x, n: int, name: str) -> np.ndarray:
     """Broadcast a scalar or length-n array to a contiguous float64 array; ValueError otherwise."""
+    if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (n,) \
+            and x.flags.c_contiguous:
+        return x     # what the conversions below return for it, without their cost per step
     arr = np.asarray(x, dtype=np.float64)
     arr = np.full(n, float(arr)) if arr.ndim == 0 else np.ascontiguousarray(arr)
     if arr.shape != (n,):
