@@ -257,8 +257,47 @@ class ActiveConfig:
                "then diverges within 30 ms)")
 
 
+ELECTRICS_MODELS = ("monodomain", "reaction_eikonal")
+
+
+@dataclass(frozen=True)
+class EikonalConfig:
+    """The activation times of electrics.model = "reaction_eikonal" (emsolver/electrics/
+    eikonal.py, reaction_eikonal.py; docs/models.md): an anisotropic eikonal from the stimuli's
+    regions at their start times, and each node's cell stimulated at its time."""
+    cv_fibre: float = _f(0.0614, "cm/ms along the fibre: the monodomain's own converged CV with "
+                                 "the default sigma_l, chi, Cm and TT06 epi (1-D cables, "
+                                 "benchmarks/RESULTS.md, Niederer slab: 0.6143 m/s)",
+                         lo=0.0, lo_open=True)
+    cv_cross: float = _f(0.0223, "cm/ms across the fibre: the same cables with sigma_t "
+                                 "(0.2234 m/s)", lo=0.0, lo_open=True)
+    fast_layer_t_max: float = _f(0.0, "transmural depth (0 endo .. 1 epi) of an isotropic fast "
+                                      "endocardial layer, the Purkinje stand-in; 0 = none "
+                                      "(needs a ventricle)", lo=0.0, hi=1.0)
+    fast_layer_cv: float = _f(0.3, "cm/ms in the fast layer: 3 m/s, the middle of Purkinje "
+                                   "fibres' 2-4 m/s (Klabunde, Cardiovascular Physiology "
+                                   "Concepts, 2nd ed.; not re-read)", lo=0.0, lo_open=True)
+    viscosity: float = _f(0.5, "alpha of the vanishing viscosity eps = alpha h / c_max "
+                               "(forms/eikonal.py): element Peclet number 1; the error is "
+                               "first order in alpha h (benchmarks/RESULTS.md, Reaction-"
+                               "eikonal)", lo=0.0, lo_open=True, hi=4.0)
+    levels: int = _f(5, "continuation levels of the viscosity, 2^(levels-1) alpha down to "
+                        "alpha: Newton from the linear problem (3-4 iterations a level on the "
+                        "test boxes)", lo=1)
+    stimulus_amplitude: float = _f(52.0, "uA/uF at each node from its activation time: TT06's "
+                                         "CellML stimulus (the pre-pacing's)", lo=0.0,
+                                   lo_open=True)
+    stimulus_duration: float = _f(1.0, "ms (the CellML stimulus)", lo=0.0, lo_open=True)
+
+
 @dataclass(frozen=True)
 class ElectricsConfig:
+    model: str = _f("monodomain", "monodomain (the seed paper's: needs elements of ~0.5 mm or "
+                                  "finer for the ~1 mm TT06 front) or reaction_eikonal (Neic "
+                                  "et al. 2017's R-E-: activation times from an eikonal, no "
+                                  "diffusion; for human-size meshes, where on 5 mm elements "
+                                  "70 % of the nodes never activate: benchmarks/RESULTS.md, "
+                                  "Human LV beat)", choices=ELECTRICS_MODELS)
     sigma_l: float = _f(1.2, "mS/cm; harmonic mean of the Colli Franzone bidomain set", lo=0.0,
                         lo_open=True)
     sigma_t: float = _f(0.256, "mS/cm", lo=0.0, lo_open=True)
@@ -275,6 +314,7 @@ class ElectricsConfig:
                                   "multigrid rebuilds; the kept hierarchy is still an SPD "
                                   "preconditioner, so only the CG iteration count can change",
                                lo=1)
+    eikonal: EikonalConfig = field(default_factory=EikonalConfig)
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,8 @@ In order (each a function of its own, usable alone):
                 fields of the regions;
   active model  Land 2012 or 2017 at the same points, its T_ref and Ca50 scaled by the regions'
                 Pi and pH (apply_metabolites);
-  electrics     the MonodomainSolver (the run's Telemetry injected);
+  electrics     the MonodomainSolver (the run's Telemetry injected), or the reaction-eikonal
+                electrics on the eikonal's activation times (electrics.model);
   mechanics     material, boundary conditions (BC_SOURCES) and loads (LOAD_SOURCES), the
                 MechanicsSolver, the implicit Land tension, the transfers between the meshes
                 and, for a cavity, its 0-D circulation (CIRCULATION_MODELS) and mechanics step.
@@ -52,6 +53,8 @@ from emsolver.coupling.coupled import (CoupledSolver, FibreStretch, MechanicsPar
 from emsolver.coupling.transfer import Transfer
 from emsolver.electrics.monodomain import (Feedback, MonodomainParameters, MonodomainSolver,
                                            SolverOptions)
+from emsolver.electrics.eikonal import ActivationTimeSolver, EikonalSource
+from emsolver.electrics.reaction_eikonal import ActivationStimulus, ReactionEikonal
 from emsolver.electrics.stimulus import Box, Stimulus
 from emsolver.errors import ConfigError
 from emsolver.fibres import Microstructure
@@ -73,7 +76,7 @@ from emsolver.mechanics.unloading import (UnloadingResult, geometry_space, node_
                                           nodes_to_function, move_nodes, unload, wall_thickness)
 from emsolver.log import logger
 from emsolver.telemetry import Telemetry
-from emsolver.ventricular.from_config import (needs_coordinates, stimulus_region,
+from emsolver.ventricular.from_config import (fast_layer, needs_coordinates, stimulus_region,
                                               ventricular_coordinates)
 from emsolver_forms.dynamics import GeneralizedAlpha, density_in_code_units
 from emsolver_forms.holzapfel_ogden import HolzapfelOgden
@@ -85,7 +88,8 @@ __all__ = ["FIBRE_SOURCES", "BC_SOURCES", "LOAD_SOURCES", "CELL_MODELS",
            "CIRCULATION_MODELS", "CellModelEntry", "Tissue", "check_cell",
            "build_tissue", "build_material", "build_boundary_conditions", "build_loads",
            "cell_parameters", "build_ventricular_coordinates", "build_stimuli",
-           "build_cell_model", "build_active_model", "apply_metabolites", "build_electrics",
+           "build_cell_model", "build_active_model", "apply_metabolites",
+           "build_activation_times", "build_electrics",
            "build_mechanics", "build_cavity", "build_circulation", "build_unloaded_reference",
            "identity", "build_parts", "build_solver"]
 
@@ -350,9 +354,43 @@ def build_stimuli(cfg: RunConfig, coordinates=None) -> list[Stimulus]:
             for s in cfg.stimuli]
 
 
+def build_activation_times(cfg: RunConfig, Ve: fem.FunctionSpace, fibres: Microstructure,
+                           coordinates=None) -> fem.Function:
+    """The eikonal's activation times [ms] on Ve (electrics.eikonal): from the stimuli's regions
+    at their start times, c_fibre/c_cross, isotropic fast_layer_cv in the fast layer."""
+    e = cfg.electrics.eikonal
+    c_f, c_t = e.cv_fibre, e.cv_cross
+    if e.fast_layer_t_max > 0:
+        inside = fast_layer(cfg, coordinates).contains(Ve.tabulate_dof_coordinates())
+        c_f, c_t = np.where(inside, e.fast_layer_cv, c_f), np.where(inside, e.fast_layer_cv, c_t)
+    sources = [EikonalSource(s.region, s.start) for s in build_stimuli(cfg, coordinates)]
+    try:
+        solver = ActivationTimeSolver(Ve, fibres.f0, c_f, c_t, sources, alpha=e.viscosity,
+                                      levels=e.levels)
+    except ValueError as err:   # a source region with no node inside
+        raise ConfigError(f"stimuli: {err}") from None
+    T = solver.solve()
+    n = Ve.dofmap.index_map.size_local
+    tat = Ve.mesh.comm.allreduce(float(T.x.array[:n].max(initial=0.0)), op=MPI.MAX)
+    logger.info(f"eikonal: {solver.num_source_dofs} source nodes, total activation time "
+                f"{tat:.1f} ms (Newton iterations per level {solver.iterations})")
+    return T
+
+
 def build_electrics(cfg: RunConfig, Ve: fem.FunctionSpace, cell, fibres: Microstructure,
-                    telemetry: Telemetry, coordinates=None) -> MonodomainSolver:
+                    telemetry: Telemetry, coordinates=None):
+    """The MonodomainSolver, or with electrics.model = "reaction_eikonal" the ReactionEikonal
+    on the eikonal's activation times."""
     e = cfg.electrics
+    if e.model == "reaction_eikonal":
+        T = build_activation_times(cfg, Ve, fibres, coordinates)
+        n = Ve.dofmap.index_map.size_local
+        return ReactionEikonal(Ve, cell, T.x.array[:n],
+                               ActivationStimulus(e.eikonal.stimulus_amplitude,
+                                                  e.eikonal.stimulus_duration,
+                                                  cfg.stimuli[0].period),  # one for all (checks)
+                               sigma_l=e.sigma_l, sigma_t=e.sigma_t, fibre=fibres.f0,
+                               telemetry=telemetry)
     pullback, _, convection = cfg.feedback
     stimuli = build_stimuli(cfg, coordinates)
     return MonodomainSolver(

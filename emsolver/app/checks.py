@@ -200,6 +200,27 @@ def check(cfg: RunConfig) -> None:
     _check_circulation(cfg, kind)
     _check_beats(cfg, kind)
     _check_unload(cfg, kind)
+    _check_reaction_eikonal(cfg, kind)
+
+
+def _check_reaction_eikonal(cfg: RunConfig, kind: GeometryKind) -> None:
+    """electrics.model = "reaction_eikonal": one activation sequence (one period for all), no
+    diffusion for the deformation to enter (S1 or S3 only), a fast layer only in a ventricle."""
+    if cfg.electrics.model != "reaction_eikonal":
+        return
+    periods = [s.period for s in cfg.stimuli]
+    if len(set(periods)) > 1:
+        raise ConfigError(f"stimuli[].period = {periods}: the reaction-eikonal repeats one "
+                          "activation sequence, so every stimulus needs the same period (or "
+                          "none)")
+    pullback, _, convection = cfg.feedback
+    if pullback or convection:
+        raise ConfigError(f"case.scenario = {cfg.case.scenario!r}: the reaction-eikonal has no "
+                          "diffusion for the deformation to enter (pull-back S2, convection "
+                          "S4); use S1 or S3")
+    if cfg.electrics.eikonal.fast_layer_t_max > 0:
+        _needs_ventricle(kind, "electrics.eikonal.fast_layer_t_max",
+                         cfg.electrics.eikonal.fast_layer_t_max)
 
 
 def _check_beats(cfg: RunConfig, kind: GeometryKind) -> None:
