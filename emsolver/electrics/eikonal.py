@@ -56,13 +56,13 @@ class ActivationTimeSolver:
     c_fibre, c_cross: speeds [cm/ms] along and across the fibre: numbers, or arrays at V's
     DOFs (all local DOFs, ghosts included) where they vary (a fast endocardial layer);
     sources: EikonalSource list (at least one DOF inside, over all ranks);
-    alpha: the viscosity's scale (eps = alpha h / c_max at the last level; ~1: element Peclet
-    number 1/2); levels: the continuation's number of levels (s = 2^(levels-1), ..., 1);
+    alpha: the viscosity's scale (eps = alpha h / c_max at the last level; 0.5: element Peclet
+    number 1); levels: the continuation's number of levels (s = 2^(levels-1), ..., 1);
     rtol: Newton's relative residual tolerance at every level.
     """
 
     def __init__(self, V: fem.FunctionSpace, fibre, c_fibre, c_cross,
-                 sources: Sequence[EikonalSource], *, alpha: float = 1.0, levels: int = 5,
+                 sources: Sequence[EikonalSource], *, alpha: float = 0.5, levels: int = 5,
                  rtol: float = 1e-9):
         element = V.ufl_element()
         if element.reference_value_shape != () or element.embedded_superdegree != 1:
