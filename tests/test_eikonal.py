@@ -8,7 +8,7 @@ does not. With c_f along x and c_t across, scaling x by 1/c_f, y and z by 1/c_t 
 problem isotropic at unit speed, where T is the distance to the scaled ball: (|x|_M - R0)/c_f
 with |x|_M = c_f sqrt((x/c_f)^2 + (y/c_t)^2 + (z/c_t)^2). The corner source is consistent with
 the insulated faces (n . V grad T = 0 on x = 0, y = 0, z = 0). Heavier: benchmarks/
-bench_reaction_eikonal.py (the observed order to 32^3, the monodomain side by side).
+bench_reaction_eikonal.py (the observed order to 48^3, the human LV's activation times).
 """
 import numpy as np
 import pytest
@@ -59,8 +59,8 @@ def _rms(comm, e):
                                                                          "anisotropic"])
 def test_a_source_in_a_box_matches_the_analytic_time_and_the_error_falls_at_first_order(
         comm, c_f, c_t):
-    """Measured (benchmarks/RESULTS.md, Reaction-eikonal): rms error 6.1 -> 3.0 -> 1.4 ms at
-    n = 8, 16, 32 (isotropic, T up to 24.7 ms), 12.5 -> 4.8 -> 2.3 ms (anisotropic, 57 ms):
+    """Measured (benchmarks/RESULTS.md, Reaction-eikonal activation): rms error 6.1 -> 3.0 ->
+    1.4 ms at n = 8, 16, 32 (isotropic, T up to 24.7 ms), 12.5 -> 4.8 -> 2.3 ms (anisotropic, 57 ms):
     order 1.0-1.4 from n = 8 (at n = 6 -> 12 still 0.6: the source ball has few nodes)."""
     errs = []
     for n in (8, 16):
