@@ -21,13 +21,27 @@ import pytest
 from emsolver.app import cli
 from emsolver.ionic import cell as cell_driver
 from emsolver.ionic.biomarkers import ap_biomarkers
-from emsolver.ionic.torord import CELL_TYPES, ToRORd
+from emsolver.ionic import generated
+from emsolver.ionic.torord import CELL_TYPES, SPEC, ToRORd
 
 pytestmark = pytest.mark.serial
 
 REFERENCE = json.loads((pathlib.Path(__file__).resolve().parent / "data"
                         / "torord_myokit_reference.json").read_text())
 DT = 0.01
+
+
+def test_the_shipped_generated_code_is_current():
+    """emsolver/ionic/data/torord/generated/ holds the module of today's key (else every new
+    machine generates it again: refresh with scripts/run python -m emsolver.ionic.torord)."""
+    shipped = sorted(p.name for p in pathlib.Path(SPEC.shipped).glob("*.py"))
+    assert shipped == [f"{generated.generated_key(SPEC)}.py"]
+
+
+@pytest.mark.slow
+def test_the_shipped_generated_code_is_what_the_generator_makes():
+    path = pathlib.Path(SPEC.shipped) / f"{generated.generated_key(SPEC)}.py"
+    assert path.read_text() == generated.generate_source(SPEC)
 
 
 def test_one_kernel_three_cell_types():

@@ -17,6 +17,7 @@ import numba
 import numpy as np
 import pytest
 import tt06_gotranx
+import tt06_paced
 
 from emsolver.ionic.biomarkers import ap_biomarkers
 from emsolver.ionic.tt06 import STATE_NAMES, TT06, TT06Parameters
@@ -217,12 +218,16 @@ TABLE = {  # V_rest, V_max, dVdt_max, APD50, APD90, Ca_i peak [uM]
 }
 FATP = {0.001: (272.0, 0.79), 0.0025: (225.0, 0.60), 0.005: (154.0, 0.34), 0.01: (79.0, 0.16)}
 PACED_BEATS = 300
+# epi, endo, M and epi at the 4 f_ATP > 0 values, paced PACED_BEATS - 1 beats before the recorded one
+TABLE_RUN = ((0, 1, 2, 0, 0, 0, 0), (0.0, 0.0, 0.0, *FATP), DT, STEPS_PER_BEAT, STIM_START,
+             PACED_BEATS - 1)
 
 
 @pytest.fixture(scope="module")
 def paced_biomarkers():
     """epi, endo, M and epi at the 4 f_ATP > 0 values: 7 points of ONE array, paced
-    PACED_BEATS beats (7 x 3e7 cell-steps, ~20 s on 2 threads).
+    PACED_BEATS beats (7 x 3e7 cell-steps, ~23 CPU s: the first PACED_BEATS - 1 are stored,
+    tests/tt06_paced.py, and compared with a fresh pacing by the slow test below).
 
     Why 300 and not the table's 1000 beats: measured with this code (one run recording beats
     1, 5, ..., 1000), the slow Na_i/K_i drift still matters at 100 beats (endo peak Ca_i
@@ -231,14 +236,26 @@ def paced_biomarkers():
     by < 0.02 mV, peak Ca_i by < 0.008 uM and dV/dt max by < 0.3 %: well inside the table
     tolerances, which are therefore applied unchanged. The f_ATP series is given at 300
     beats, i.e. compared like for like."""
-    ct = np.array([0, 1, 2, 0, 0, 0, 0], dtype=np.int8)
-    fatp = np.array([0.0, 0.0, 0.0] + list(FATP))
-    cell = TT06(7, cell_type=ct, f_atp=fatp)
-    t, rec = _last_beat(cell, PACED_BEATS)
+    ct, fatp, *_ = TABLE_RUN
+    cell = TT06(7, cell_type=np.array(ct, dtype=np.int8), f_atp=np.array(fatp))
+    cell.states[:] = tt06_paced.paced_states(*TABLE_RUN)      # the first 299 beats, stored
+    rec = cell.pace(DT, STEPS_PER_BEAT, stim_start=STIM_START, record_every=1)
+    t = np.arange(STEPS_PER_BEAT) * DT
     out = [ap_biomarkers(t, rec[:, 0, k], STIM_START, rec[:, I_CAI, k]) for k in range(7)]
     for name, b in zip(["epi", "endo", "M"] + [f"epi f_ATP {f}" for f in FATP], out):
         print(name, {k: round(v * (1e3 if k.startswith("Ca") else 1), 3) for k, v in b.items()})
     return out
+
+
+@pytest.mark.slow
+def test_the_stored_paced_states_are_what_pacing_gives():
+    """tests/data/tt06_paced.npz: current for this TT06 source, and what 299 beats give (to
+    round-off: another CPU may contract a multiply-add differently)."""
+    with np.load(tt06_paced.STORED) as f:
+        assert str(f["key"]) == tt06_paced.key(*TABLE_RUN), "stale: run tests/tt06_paced.py"
+        stored = f["states"]
+    fresh = tt06_paced.pace(*TABLE_RUN)
+    assert np.allclose(stored, fresh, rtol=1e-9, atol=1e-12)
 
 
 @pytest.mark.parametrize("k,ct", [(0, "epi"), (1, "endo"), (2, "M")])

@@ -70,8 +70,8 @@ def tt06_step() -> None:
 
 
 def torord() -> None:
-    """ToR-ORd fkatp through the generated path: the gotranx code generation (~30 s, cached by
-    the CellML's digest) and its kernels (step, pace)."""
+    """ToR-ORd fkatp through the generated path: its kernels (step, pace), from the module
+    shipped in emsolver/ionic/data/torord/generated/ (or generated, ~15 s, if that is stale)."""
     import numpy as np
 
     from emsolver.ionic.torord import ToRORd
@@ -132,7 +132,7 @@ TASKS = (
     Task("tt06.godunov", tt06_godunov, 35.0, ("ionic/tt06.py",), "numba"),
     Task("tt06.step", tt06_step, 16.0, ("ionic/tt06.py",), "numba"),
     Task("active", active_models, 2.5, ("active/land.py", "active/land2017.py"), "numba"),
-    Task("torord", torord, 45.0, ("ionic/generated.py", "ionic/torord.py"), "numba"),
+    Task("torord", torord, 27.0, ("ionic/generated.py", "ionic/torord.py"), "numba"),
     Task("ldrb", ldrb_kernels, 15.0, ("fibres/ldrb.py",), "numba"),
     Task("forms.default_case", default_case_forms, 2.0, ("jit.py", "../forms"), "forms",
          after=("tt06.step", "active")),

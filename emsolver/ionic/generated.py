@@ -46,7 +46,7 @@ from .base import cell_type_codes, check_dt, check_step_arrays, point_field, sti
 from .stretch_activated import SACParameters, apply_sac
 
 __all__ = ["CellModelError", "ModelSpec", "GeneratedCell", "compile_model", "generate_source",
-           "user_cell_model"]
+           "generated_key", "ship", "user_cell_model"]
 
 # Per-point fields an ischemic region sets, by the oxmeta annotation of their CellML variable.
 OXMETA_FIELDS = {
@@ -80,6 +80,9 @@ class ModelSpec:
     fields: tuple[tuple[str, str], ...] = tuple(OXMETA_FIELDS.items())
     euler_states: tuple[str, ...] = ()
     remove_singularities: bool = True
+    # A folder of this spec's generated modules shipped with the package (`ship`), used when
+    # its key is current: generating ToR-ORd costs ~15 CPU s on a new machine.
+    shipped: str | None = dataclasses.field(default=None, compare=False)
 
     def __post_init__(self):
         if len(self.sources) != len(self.cell_type_names) or not self.sources:
@@ -542,7 +545,8 @@ _GENERATOR_SOURCE = pathlib.Path(__file__).read_bytes()
 def _digest(spec: ModelSpec) -> str:
     h = hashlib.sha256()
     h.update(_GENERATOR_SOURCE)
-    opts = {f.name: getattr(spec, f.name) for f in dataclasses.fields(spec) if f.name != "sources"}
+    opts = {f.name: getattr(spec, f.name) for f in dataclasses.fields(spec)
+            if f.name not in ("sources", "shipped")}
     h.update(repr(sorted(opts.items())).encode())
     for s in spec.sources:
         h.update(pathlib.Path(s).read_bytes())
@@ -564,12 +568,13 @@ def compile_model(spec: ModelSpec):
     for s in spec.sources:
         if not pathlib.Path(s).is_file():
             raise CellModelError(f"cell model file {str(s)!r} does not exist")
-    key = f"{_safe(spec.name)}_{_digest(spec)}"
+    key = generated_key(spec)
     if key in _loaded:
         return _loaded[key]
     path = GENERATED_ROOT / f"{key}.py"
     if not path.is_file():
-        text = generate_source(spec)
+        shipped = pathlib.Path(spec.shipped or "") / f"{key}.py"
+        text = shipped.read_text() if spec.shipped and shipped.is_file() else generate_source(spec)
         GENERATED_ROOT.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=GENERATED_ROOT, suffix=".tmp")
         with os.fdopen(fd, "w") as fh:
@@ -585,6 +590,23 @@ def compile_model(spec: ModelSpec):
     ispec.loader.exec_module(module)
     _loaded[key] = module
     return module
+
+
+def generated_key(spec: ModelSpec) -> str:
+    """The name of spec's generated module: its name and the digest of the model files, this
+    generator's source, the options and the gotranx and myokit versions."""
+    return f"{_safe(spec.name)}_{_digest(spec)}"
+
+
+def ship(spec: ModelSpec) -> pathlib.Path:
+    """Generate spec's module into spec.shipped (replacing older ones there); its path."""
+    folder = pathlib.Path(spec.shipped)
+    folder.mkdir(parents=True, exist_ok=True)
+    for old in folder.glob(f"{_safe(spec.name)}_*.py"):
+        old.unlink()
+    path = folder / f"{generated_key(spec)}.py"
+    path.write_text(generate_source(spec))
+    return path
 
 
 def _safe(name: str) -> str:

@@ -28,6 +28,7 @@ SPEC = ModelSpec(
     sources=tuple(str(_DATA / f"ToRORd_fkatp_{f}.cellml") for f in ("endo", "epi", "endo_mid")),
     cell_type_names=CELL_TYPES,
     cell_type_parameter="celltype",
+    shipped=str(_DATA / "generated"),
 )
 
 
@@ -46,3 +47,8 @@ class ToRORd(GeneratedCell):
         super().__init__(SPEC, num_points, params=params, cell_type=cell_type, stretch=stretch,
                          sac=sac, stim_in_Ki=stim_in_Ki, sac_parameters=sac_parameters, Ko=Ko,
                          f_atp=f_atp)
+
+
+if __name__ == "__main__":     # python -m emsolver.ionic.torord: refresh the shipped code
+    from .generated import ship
+    print(f"wrote {ship(SPEC)}")
