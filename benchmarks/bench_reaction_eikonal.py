@@ -28,34 +28,21 @@ from dolfinx import fem, mesh
 from mpi4py import MPI
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
 
 from emsolver.app.build import (build_activation_times, build_tissue,  # noqa: E402
                                 build_ventricular_coordinates)
 from emsolver.app.loading import load_config  # noqa: E402
 from emsolver.electrics.eikonal import ActivationTimeSolver, EikonalSource  # noqa: E402
+from test_eikonal import R0, MetricBall  # noqa: E402  (the test's source and its exact time)
 
 CASE = pathlib.Path(__file__).resolve().parents[1] / "demos/cases/human_lv_beat_eikonal.toml"
-R0 = 0.25
 COMM = MPI.COMM_WORLD
 
 
 def say(*a):
     if COMM.rank == 0:
         print(*a, flush=True)
-
-
-class MetricBall:
-    """|x|_M <= R0 about the origin, |x|_M = c_f sqrt((x/c_f)^2 + (y/c_t)^2 + (z/c_t)^2)."""
-
-    def __init__(self, c_f, c_t):
-        self.c_f, self.c_t = c_f, c_t
-
-    def distance(self, x):
-        return self.c_f * np.sqrt((x[:, 0] / self.c_f) ** 2 + (x[:, 1] / self.c_t) ** 2
-                                  + (x[:, 2] / self.c_t) ** 2)
-
-    def contains(self, x):
-        return self.distance(x) <= R0 + 1e-9
 
 
 def box_row(n, c_f, c_t):

@@ -25,7 +25,7 @@ from emsolver.ionic.tt06 import TT06
 R0 = 0.25          # cm, the source's radius in the M-metric
 
 
-class _MetricBall:
+class MetricBall:
     """|x|_M <= R0 about the origin (the source region)."""
     dim = 3
 
@@ -43,7 +43,7 @@ class _MetricBall:
 def _solve(comm, n, c_f, c_t):
     box = mesh.create_box(comm, [[0, 0, 0], [1, 1, 1]], [n, n, n], mesh.CellType.tetrahedron)
     V = fem.functionspace(box, ("Lagrange", 1))
-    ball = _MetricBall(c_f, c_t)
+    ball = MetricBall(c_f, c_t)
     solver = ActivationTimeSolver(V, (1.0, 0.0, 0.0), c_f, c_t, [EikonalSource(ball, 0.0)])
     T = solver.solve()
     nl = V.dofmap.index_map.size_local
