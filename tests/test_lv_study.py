@@ -36,6 +36,27 @@ def test_strain_readouts_of_a_known_trace():
     assert np.isnan(none["systolic_bulging"]) and none["peak_shortening"] == pytest.approx(-0.05)
 
 
+def test_systole_of_a_closed_loop_is_the_last_beats_from_the_valve_flows(tmp_path):
+    """A pv.csv of a closed loop (valve flows, no phase column), two beats: systole is the
+    second beat's isovolumic contraction and ejection, so its end-diastole is that beat's (the
+    first beat's filling from the unloaded cavity is not systolic lengthening)."""
+    from emsolver.outputs import regional_output
+    t = np.arange(0.0, 16.0)
+    leak = -1e-7        # a closed valve of the non-ideal diode leaks backwards
+    q_mv = np.where(np.isin(t, [1, 2, 8, 9, 10]), 1.0, leak)         # filling
+    q_av = np.where(np.isin(t, [4, 5, 12, 13]), 1.0, leak)           # ejection
+    q_mv[0] = q_av[0] = 0.0                                          # the initial row
+    rows = ["t,p_kPa,V_mL,Q_MV_mL_per_ms,Q_AV_mL_per_ms"]
+    rows += [f"{a},1,100,{m},{v}" for a, m, v in zip(t, q_mv, q_av)]
+    (tmp_path / "pv.csv").write_text("\n".join(rows) + "\n")
+    systole = regional_output._systole_mask(t, tmp_path / "pv.csv", 0.0, 15.0)
+    assert np.flatnonzero(systole).tolist() == [11, 12, 13]   # contraction, ejection (beat 2)
+    lam = np.array([1.0, 1.05, 1.1, 1.1, 1.0, 0.95, 1.0, 1.0, 1.05, 1.08, 1.09, 1.09, 1.1,
+                    1.0, 1.0, 1.0])
+    r = strain_readouts(t, lam, systole)
+    assert r["systolic_lengthening"] == pytest.approx(1.1 / 1.09 - 1.0)   # lambda_ED at t = 10
+
+
 def test_regional_output_of_a_ventricle_run(tmp_shared):
     """The demo case, tiny: regional.csv has every segment's and the LAD zone's lambda and
     rate; run.json "regional" has the zone's classes, the raised diastolic potential of the

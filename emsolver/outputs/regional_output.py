@@ -24,8 +24,9 @@ Strain readouts, of the segment/class-mean lambda(t) in regional.csv:
                          end-diastolic length, the measure of paradoxical systolic bulging of
                          ischemic wall (Tyberg et al. 1974, Circulation 49:748; Theroux et
                          al. 1974, Circ Res 35:896 use segment length relative to end-diastole)
-Systole = the isovolumic contraction and ejection phases of pv.csv (a [circulation]);
-end-diastole = the last sample before the first isovolumic contraction. Without phases:
+Systole = the last beat's isovolumic contraction and ejection phases of pv.csv (a
+[circulation]: its phase column, or its valve flows for a closed loop); end-diastole = the
+last sample before that isovolumic contraction. Without phases:
 systole from the earliest activation time to the latest repolarisation time of the tissue,
 end-diastole at the earliest activation.
 
@@ -39,6 +40,7 @@ from pathlib import Path
 import numpy as np
 from mpi4py import MPI
 
+from emsolver.circulation.pv_metrics import phases_of
 from emsolver.geometry.kinds import VENTRICLE_MARKERS, geometry_of
 from emsolver.geometry.regions import indicator
 from emsolver.outputs.iohelpers import CsvAppender, read_csv
@@ -92,15 +94,20 @@ def strain_readouts(t, lam, systole) -> dict[str, float]:
 
 
 def _systole_mask(t, pv_path: Path, at_min: float, rt_max: float) -> np.ndarray:
-    """Samples t in systole: the pv.csv phases (interpolated to t as the phase of the last pv
-    row at or before t) or, without phases, [at_min, rt_max]."""
+    """Samples t in the last beat's systole: the pv.csv phases (its phase column, else from
+    its valve flows; interpolated to t as the phase of the last pv row at or before t) or,
+    without phases, [at_min, rt_max]."""
     if pv_path.is_file():
         pv = read_csv(pv_path)
-        if "phase" in pv and len(pv["t"]):
+        phases = phases_of(pv) if len(pv["t"]) else None
+        if phases is not None:
             idx = np.searchsorted(pv["t"], t + 1e-9, side="right") - 1
-            phase = np.where(idx >= 0, pv["phase"][np.clip(idx, 0, None)], 1.0)
-            if np.isin(phase, SYSTOLE_PHASES).any():
-                return np.isin(phase, SYSTOLE_PHASES)
+            phase = np.where(idx >= 0, phases[np.clip(idx, 0, None)], 1.0)
+            systole = np.isin(phase, SYSTOLE_PHASES)
+            if systole.any():      # the last contiguous block: the last beat's systole
+                starts = np.flatnonzero(systole & ~np.r_[False, systole[:-1]])
+                systole[:starts[-1]] = False
+                return systole
     hi = rt_max if np.isfinite(rt_max) else np.inf
     return (t >= at_min) & (t <= hi) if np.isfinite(at_min) else np.zeros(len(t), bool)
 
