@@ -21,14 +21,11 @@ from dataclasses import dataclass
 import numpy as np
 from dolfinx import fem
 
+from emsolver.electrics.stimulus import in_window
 from emsolver.telemetry import Telemetry
 from emsolver_forms.monodomain import conductivity_tensor
 
 __all__ = ["ActivationStimulus", "ReactionEikonal"]
-
-# Half-open windows [T, T + duration) with their edges shifted by this much [ms], as the
-# stimuli of emsolver/electrics/stimulus.py: t^n = n dt accumulates rounding.
-_TIME_TOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -50,13 +47,9 @@ class ActivationStimulus:
 
     def current(self, t: float, activation: np.ndarray, out: np.ndarray) -> None:
         """i_Stim(t) [uA/uF] at every node into out (a node with T = inf is never stimulated)."""
-        with np.errstate(invalid="ignore"):          # inf - inf where T = inf: never on
-            s = t - activation
-            if self.period is not None:
-                s = np.where(s >= -_TIME_TOL,
-                             s - self.period * np.floor((s + _TIME_TOL) / self.period), s)
-            out[:] = np.where((s >= -_TIME_TOL) & (s < self.duration - _TIME_TOL),
-                              -self.amplitude, 0.0)
+        # the windows [T, T + duration) of the tissue's stimuli (T = inf: t - T = -inf, never)
+        out[:] = np.where(in_window(t - activation, self.duration, self.period),
+                          -self.amplitude, 0.0)
 
 
 class ReactionEikonal:

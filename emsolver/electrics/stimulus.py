@@ -15,11 +15,22 @@ import numpy as np
 
 from emsolver.geometry.shapes import Ball, Box, Shape
 
-__all__ = ["Ball", "Box", "Stimulus", "StimulusProtocol"]
+__all__ = ["Ball", "Box", "Stimulus", "StimulusProtocol", "in_window"]
 
 # Time windows are half-open [start, start + duration): t^n = n dt accumulates rounding, so the
 # window edges are shifted by this much [ms] to count exactly duration/dt steps.
 _TIME_TOL = 1e-9
+
+
+def in_window(s, duration: float, period: float | None = None):
+    """Whether s [ms] after a window's start lies in [0, duration), the window repeated every
+    `period` ms when given: a bool for a number, a bool array for an array (s = -inf: never)."""
+    s = np.asarray(s, dtype=float)
+    with np.errstate(invalid="ignore"):          # -inf - (-inf) in the unused branch
+        if period is not None:
+            s = np.where(s >= -_TIME_TOL, s - period * np.floor((s + _TIME_TOL) / period), s)
+        inside = (s >= -_TIME_TOL) & (s < duration - _TIME_TOL)
+    return bool(inside) if inside.ndim == 0 else inside
 
 
 @dataclass(frozen=True)
@@ -47,12 +58,7 @@ class Stimulus:
                              f"{self.duration} ms")
 
     def active(self, t: float) -> bool:
-        s = t - self.start
-        if s < -_TIME_TOL:
-            return False
-        if self.period is not None:
-            s = s - self.period * np.floor((s + _TIME_TOL) / self.period)
-        return s < self.duration - _TIME_TOL
+        return in_window(t - self.start, self.duration, self.period)
 
 
 class StimulusProtocol:
