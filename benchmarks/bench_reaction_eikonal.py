@@ -24,7 +24,7 @@ import sys
 import time
 
 import numpy as np
-from dolfinx import fem, mesh
+from dolfinx import fem
 from mpi4py import MPI
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
@@ -33,8 +33,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
 from emsolver.app.build import (build_activation_times, build_tissue,  # noqa: E402
                                 build_ventricular_coordinates)
 from emsolver.app.loading import load_config  # noqa: E402
-from emsolver.electrics.eikonal import ActivationTimeSolver, EikonalSource  # noqa: E402
-from test_eikonal import R0, MetricBall  # noqa: E402  (the test's source and its exact time)
+from test_eikonal import R0, rms, solve_corner_source  # noqa: E402  (the test's problem)
 
 CASE = pathlib.Path(__file__).resolve().parents[1] / "demos/cases/human_lv_beat_eikonal.toml"
 COMM = MPI.COMM_WORLD
@@ -47,20 +46,13 @@ def say(*a):
 
 def box_row(n, c_f, c_t):
     t0 = time.perf_counter()
-    box = mesh.create_box(COMM, [[0, 0, 0], [1, 1, 1]], [n, n, n], mesh.CellType.tetrahedron)
-    V = fem.functionspace(box, ("Lagrange", 1))
-    ball = MetricBall(c_f, c_t)
-    solver = ActivationTimeSolver(V, (1.0, 0.0, 0.0), c_f, c_t, [EikonalSource(ball, 0.0)])
-    T = solver.solve()
+    x, T, exact, solver = solve_corner_source(COMM, n, c_f, c_t, with_solver=True)
     wall = COMM.allreduce(time.perf_counter() - t0, op=MPI.MAX)
-    nl = V.dofmap.index_map.size_local
-    x = V.tabulate_dof_coordinates()[:nl]
-    e = T.x.array[:nl] - np.maximum(ball.distance(x) - R0, 0.0) / c_f
-    rms = np.sqrt(COMM.allreduce(float(np.sum(e ** 2))) / COMM.allreduce(e.size))
-    emax = COMM.allreduce(float(np.abs(e).max()), op=MPI.MAX)
-    tmax = COMM.allreduce(float(T.x.array[:nl].max()), op=MPI.MAX)
-    return {"n": n, "dofs": V.dofmap.index_map.size_global, "rms": rms, "max": emax,
-            "T_max": tmax, "newton": solver.iterations, "wall": wall}
+    e = T - exact
+    return {"n": n, "dofs": solver.V.dofmap.index_map.size_global, "rms": rms(COMM, e),
+            "max": COMM.allreduce(float(np.abs(e).max()), op=MPI.MAX),
+            "T_max": COMM.allreduce(float(T.max()), op=MPI.MAX), "newton": solver.iterations,
+            "wall": wall}
 
 
 def box_table(ns):

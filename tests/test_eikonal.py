@@ -40,7 +40,9 @@ class MetricBall:
         return self.distance(x) <= R0 + 1e-9
 
 
-def _solve(comm, n, c_f, c_t):
+def solve_corner_source(comm, n, c_f, c_t, with_solver=False):
+    """The n^3 box's activation times at its owned nodes x, and the exact ones (and the
+    solver, for its iteration counts)."""
     box = mesh.create_box(comm, [[0, 0, 0], [1, 1, 1]], [n, n, n], mesh.CellType.tetrahedron)
     V = fem.functionspace(box, ("Lagrange", 1))
     ball = MetricBall(c_f, c_t)
@@ -48,10 +50,11 @@ def _solve(comm, n, c_f, c_t):
     T = solver.solve()
     nl = V.dofmap.index_map.size_local
     x = V.tabulate_dof_coordinates()[:nl]
-    return x, T.x.array[:nl].copy(), np.maximum(ball.distance(x) - R0, 0.0) / c_f
+    out = (x, T.x.array[:nl].copy(), np.maximum(ball.distance(x) - R0, 0.0) / c_f)
+    return out + (solver,) if with_solver else out
 
 
-def _rms(comm, e):
+def rms(comm, e):
     return np.sqrt(comm.allreduce(float(np.sum(e ** 2))) / comm.allreduce(e.size))
 
 
@@ -64,8 +67,8 @@ def test_a_source_in_a_box_matches_the_analytic_time_and_the_error_falls_at_firs
     order 1.0-1.4 from n = 8 (at n = 6 -> 12 still 0.6: the source ball has few nodes)."""
     errs = []
     for n in (8, 16):
-        x, T, exact = _solve(comm, n, c_f, c_t)
-        errs.append(_rms(comm, T - exact))
+        x, T, exact = solve_corner_source(comm, n, c_f, c_t)
+        errs.append(rms(comm, T - exact))
         # the viscosity slows the front, never speeds it: T above the first arrival
         assert comm.allreduce(float(np.min(T - exact)), op=MPI.MIN) > -0.02 * exact.max()
     order = np.log2(errs[0] / errs[1])
@@ -78,8 +81,8 @@ def test_the_activation_times_on_two_ranks_are_the_serial_ones(comm):
     """The same mesh solved on COMM_WORLD and on each rank alone (COMM_SELF): the same T at
     the same points, to the Newton and GMRES tolerances."""
     c_f, c_t = 0.06, 0.024
-    x, T, _ = _solve(comm, 6, c_f, c_t)
-    xs, Ts, _ = _solve(MPI.COMM_SELF, 6, c_f, c_t)
+    x, T, _ = solve_corner_source(comm, 6, c_f, c_t)
+    xs, Ts, _ = solve_corner_source(MPI.COMM_SELF, 6, c_f, c_t)
     key = lambda p: tuple(np.round(p, 9))                                   # noqa: E731
     serial = {key(p): t for p, t in zip(xs, Ts)}
     diff = max(abs(t - serial[key(p)]) for p, t in zip(x, T))
