@@ -24,11 +24,13 @@ def pytest_configure(config):
 # order changes (a stable sort: the other files keep theirs), and only in xdist's workers: on 2
 # MPI ranks this order failed 3 tests that pass in file order (test_fibres' transmural Laplace
 # solve, test_ventricle_restart's mesh check), an order dependence not yet found.
-SLOWEST_FIRST = ("test_circulation.py", "test_lv_study.py", "test_tt06.py", "test_monodomain.py",
-                 "test_human_geometries.py", "test_regazzoni.py", "test_dynamics.py",
-                 "test_cell_driver.py", "test_mechanics.py", "test_lv_config_run.py",
-                 "test_niederer_elements.py", "test_study.py", "test_checkpoint.py",
-                 "test_sensitivity.py", "test_plotting.py", "test_fibres.py")
+SLOWEST_FIRST = ("test_dynamics.py", "test_circulation.py", "test_lv_config_run.py",
+                 "test_mechanics.py", "test_sensitivity.py", "test_ventricle_config.py",
+                 "test_generated_cell.py", "test_curved_geometry.py", "test_study.py",
+                 "test_holzapfel_ogden.py", "test_tt06.py", "test_lv_study.py",
+                 "test_lv_mechanics.py", "test_human_geometries.py", "test_torord.py",
+                 "test_aroestica_benchmark.py", "test_regazzoni.py", "test_mechanics_springs.py",
+                 "test_land.py", "test_linear_solver.py")
 
 
 def pytest_collection_modifyitems(config, items):

@@ -31,6 +31,7 @@ def reference(curve, times):
     return sol.y[0]
 
 
+@pytest.mark.serial   # 0-D curves: no mesh, nothing distributed
 @pytest.mark.parametrize("name", ["activation", *PRESSURE_PRESETS])
 def test_curve_matches_solve_ivp(name):
     curve = activation_curve() if name == "activation" else pressure_curve(name)
@@ -46,6 +47,7 @@ def test_held_switches_give_the_closed_form():
     np.testing.assert_allclose(BestelCurve(p).sample(t), exact, rtol=1e-10, atol=1e-10)
 
 
+@pytest.mark.serial   # 0-D curves: no mesh, nothing distributed
 def test_benchmark_published_peaks():
     """Our accurate curves against the values the benchmark's files assert (computed by Radau at
     rtol 1e-3, so agreement to 1e-3 is what those values carry). Measured: tau 118.1058 vs

@@ -149,6 +149,7 @@ def test_electrical_mesh_is_straight_through_the_curved_nodes():
                                Vm.tabulate_dof_coordinates()[:n], atol=1e-12)
 
 
+@pytest.mark.serial   # a check of the numbers; 2 ranks: the volumes and the coupled run below
 def test_small_inflation_of_a_curved_mesh_is_its_linearised_one():
     """Problem 2 at 0.02 and 0.04 kPa on the curved mesh (Taylor-Hood): the nonlinear volume
     change tends to the linear one on the same mesh with an error first order in p, as on the

@@ -54,6 +54,7 @@ def linear_volume_change(case, pressure):
     return COMM.allreduce(fem.assemble_scalar(fem.form(dV)), MPI.SUM)
 
 
+@pytest.mark.serial   # a check of the numbers; 2 ranks = 1 rank is tested apart
 def test_small_inflation_volume_change_is_the_linearised_one(case2):
     """At small pressures the nonlinear volume change tends to the linear one, with an error
     first order in p: r(p) = dV(p) / dV_lin(p) = 1 + a p + O(p^2), so r(2p) - 1 = 2 (r(p) - 1)

@@ -278,6 +278,7 @@ def bending_plate(n, degree):
     return solver.u
 
 
+@pytest.mark.serial   # a convergence rate; parallel runs are tested apart
 def test_displacement_converges_at_second_order_in_l2():
     reference = bending_plate(32, degree=2)  # Q2: error ~h^3, 100x below the finest Q1's
     V_ref = reference.function_space
@@ -295,6 +296,7 @@ def test_displacement_converges_at_second_order_in_l2():
     assert np.all(np.abs(rates - 2.0) < 0.1), f"errors {errors}, rates {rates}"
 
 
+@pytest.mark.serial   # a check of the numbers; parallel runs are tested apart
 def test_land2015_beam_tip_matches_consensus():
     """Land et al. 2015 problem 1: Guccione beam, clamped at x = 0, follower pressure 0.004 kPa
     on z = 0; the deformed z of (10, 0.5, 1) mm. Consensus about 4.17 mm (paper fig. 3;
@@ -396,6 +398,7 @@ def test_incompressible_active_contraction_with_pinned_point_and_kept_jacobian()
     assert solver.jacobian_builds < 4 * 3  # kept across steps
 
 
+@pytest.mark.serial   # a check of the numbers; parallel runs are tested apart
 def test_land2015_beam_incompressible_q2q1_matches_consensus():
     """The benchmark as specified (incompressible), Taylor-Hood Q2-Q1 on the coarsest mesh
     10x1x1, 4 load steps: within 0.5 % of the consensus 4.17 mm (penalty Q2 on this mesh:
