@@ -54,6 +54,7 @@ def test_undeformed_cavity_volume_matches_the_truncated_ellipsoid():
     assert 0 < (exact - V) / exact < 0.005, (V, exact)
 
 
+@pytest.mark.serial   # an identity of the form; its parallel sum: the truncated-ellipsoid volume
 def test_cavity_volume_is_invariant_under_rigid_translation(lv):
     shape, g, Vu, ds = lv
     comm = g.mesh.comm
@@ -78,6 +79,7 @@ def test_cavity_volume_is_invariant_under_rigid_translation(lv):
     assert V_fixed - V0 == pytest.approx(-c[2] * lid_area / 3, rel=1e-10)
 
 
+@pytest.mark.serial   # an identity of the form; its parallel sum: the truncated-ellipsoid volume
 def test_cavity_volume_scales_with_the_cube_of_a_uniform_stretch(lv):
     shape, g, Vu, ds = lv
     comm = g.mesh.comm

@@ -149,6 +149,7 @@ def test_an_unknown_model_exits_2_from_the_command_line(tmp_path):
     assert not out.exists()                # refused before anything is written
 
 
+@pytest.mark.serial   # the registry is rank-free; TT06 runs on 2 ranks elsewhere
 def test_a_model_the_loop_never_named_runs_as_its_numerics(registered):
     """Relabelled (TT06's kernels, other names) through the registry: the builder's regions,
     pre-pacing and the coupled loop give TT06's states bit for bit, the layers mapped by name

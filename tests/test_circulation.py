@@ -271,6 +271,7 @@ def isovolumic_ramp(formulation, tensions, comm=COMM, linear_solver=None, **kwar
     return infos, constrained
 
 
+@pytest.mark.serial   # counts; the kept K on 2 ranks: test_newton_krylov_on_two_ranks_equals_one_rank
 def test_modified_newton_gives_the_full_newton_answer_with_fewer_jacobians():
     """reuse_jacobian (kept K and LU factors) in the bordered Newton: the same pressures as
     full Newton to the tolerances over a tension ramp, with fewer Jacobian builds; a stricter
@@ -290,6 +291,7 @@ def test_modified_newton_gives_the_full_newton_answer_with_fewer_jacobians():
     assert results["kept"][1] < results["strict"][1] < results["full"][1]   # measured 8, 9, 32
 
 
+@pytest.mark.serial   # counts; the kept K on 2 ranks: test_newton_krylov_on_two_ranks_equals_one_rank
 def test_the_factorisation_cost_sets_how_long_a_kept_jacobian_lives():
     """The renewal rule (constrained.py, VolumeConstrainedSolve._stale): a K kept from an
     earlier solve is rebuilt once this solve's iterations, taken and predicted, exceed its
@@ -382,6 +384,7 @@ DEAR = 1000.0   # a factorisation's cost in iterations: Newton-Krylov is taken w
 
 
 # P2 runs the same algorithm as P1 in 5-10x its time: marked slow (make test-slow).
+@pytest.mark.serial   # counts; on 2 ranks: test_newton_krylov_on_two_ranks_equals_one_rank
 @pytest.mark.parametrize("formulation", ["p1", pytest.param("p2", marks=pytest.mark.slow)])
 def test_newton_krylov_gives_the_direct_answer_with_fewer_factorisations(formulation):
     """Newton-Krylov preconditioned by the kept factors (bordered_krylov.py) where the chord
@@ -448,6 +451,7 @@ def test_constrained_solve_refuses_bad_rebuild_settings():
             VolumeConstrainedSolve(solver, cavity, 0, **kwargs)
 
 
+@pytest.mark.serial   # an identity of the solve; on 2 ranks: test_two_ranks_equal_one_rank
 @pytest.mark.parametrize("formulation", ["p1", "p2", "taylor-hood"])
 def test_constrained_solve_at_a_volume_reproduces_the_pressure_loaded_solve(formulation):
     """The inverse problem: at T_A = 5 kPa, solve with p = 0 (state A), then with p = 1 kPa

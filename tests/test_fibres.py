@@ -77,6 +77,7 @@ def sphere_shell_error(h):
     return np.sqrt(err2 / vol)
 
 
+@pytest.mark.serial   # a convergence rate; the solve on 2 ranks: the transmural tests below
 def test_laplace_transmural_converges_to_the_sphere_solution():
     """P1 on flat-faceted shells: the L2 error should fall like h^2 (measured order 1.97 for
     h = 1 -> 0.5 mm; asserted > 1.7 to allow the unstructured meshes' scatter)."""

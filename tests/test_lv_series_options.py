@@ -17,6 +17,7 @@ SMALL = lb.PROBLEM_2.scaled(0.1)          # a few Newton steps on the 6 mm mesh
 KAPPA = 20.0 * SMALL.passive.shear_modulus  # the augmentation used below 2 mm (RESULTS.md)
 
 
+@pytest.mark.serial   # counts; the fieldsplit on 2 ranks: test_linear_solver
 def test_tangent_solve_is_counted_and_leaves_newton_tolerances_alone():
     """One solve of the converged tangent to rtol 1e-8 with the Schur fieldsplit converges, in
     more iterations than an Eisenstat-Walker Newton step's loose solves need on average and far

@@ -167,6 +167,7 @@ def test_stretch_dependent_tension_callable_is_solved_implicitly():
     assert solver.solve().iterations == 0
 
 
+@pytest.mark.serial   # counts; parallel runs are tested apart
 def test_kept_jacobian_and_predictor_give_newtons_answers_with_fewer_builds():
     """A twitch-like load history on a non-homogeneous problem (T_A varies in space, clamped
     edge): modified Newton (kept Jacobian) from the linear predictor must land on the same

@@ -104,6 +104,7 @@ def _peak_tension(*overrides):
     return peak, solver.electrics.V.tabulate_dof_coordinates()[:n, :2], lam_max
 
 
+@pytest.mark.serial   # regions on 2 ranks: test_maps_rest
 def test_ischemic_metabolites_lower_the_tension_in_the_zone():
     """The 2-D tissue, x >= 0.5 at Pi 15 mM, pH 6.6 (phase 1a): the zone's peak tension falls
     below 1 % of the healthy run's (s_T 0.27 and Ca50 x 4.0 on the steep Land 2012 tt06 twitch:

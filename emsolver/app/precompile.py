@@ -128,13 +128,13 @@ class Task:
 
 
 TASKS = (
-    Task("tt06.pace", tt06_pace, 37.0, ("ionic/tt06.py",), "numba"),
-    Task("tt06.godunov", tt06_godunov, 35.0, ("ionic/tt06.py",), "numba"),
-    Task("tt06.step", tt06_step, 16.0, ("ionic/tt06.py",), "numba"),
-    Task("active", active_models, 2.5, ("active/land.py", "active/land2017.py"), "numba"),
-    Task("torord", torord, 27.0, ("ionic/generated.py", "ionic/torord.py"), "numba"),
-    Task("ldrb", ldrb_kernels, 15.0, ("fibres/ldrb.py",), "numba"),
-    Task("forms.default_case", default_case_forms, 2.0, ("jit.py", "../forms"), "forms",
+    Task("tt06.pace", tt06_pace, 31.0, ("ionic/tt06.py",), "numba"),
+    Task("tt06.godunov", tt06_godunov, 29.0, ("ionic/tt06.py",), "numba"),
+    Task("tt06.step", tt06_step, 14.0, ("ionic/tt06.py",), "numba"),
+    Task("active", active_models, 3.0, ("active/land.py", "active/land2017.py"), "numba"),
+    Task("torord", torord, 14.5, ("ionic/generated.py", "ionic/torord.py"), "numba"),
+    Task("ldrb", ldrb_kernels, 5.5, ("fibres/ldrb.py",), "numba"),
+    Task("forms.default_case", default_case_forms, 3.0, ("jit.py", "../forms"), "forms",
          after=("tt06.step", "active")),
 )
 

@@ -474,7 +474,9 @@ def _rush_larsen(y, f, b, dt):
 
 # The point functions are compiled once each and called by the four kernels (LLVM may inline
 # them there). Inlined at numba's IR level instead (inline="always", as TT06's small helpers
-# are), a model of ToR-ORd's size took numba's parallel passes over 5 minutes per kernel.
+# are), a model of ToR-ORd's size took numba's parallel passes over 5 minutes per kernel. The
+# kernels hand them an int64 index: numba types a prange index uint64 in some loops and int64
+# in others, and each type compiled every point function again.
 _POINT_DECORATOR = "@numba.njit(fastmath=_KERNEL_FASTMATH, cache=True)"
 
 _KERNELS = '''
@@ -487,7 +489,8 @@ def _advance_point(s, i, V, dt, p, F, ct, istim):
 
 @numba.njit(parallel=True, fastmath=_KERNEL_FASTMATH, cache=True)
 def step_kernel(s, v, dt, p, F, ct, want_iion, iion):
-    for i in numba.prange(s.shape[1]):
+    for k in numba.prange(s.shape[1]):
+        i = numba.int64(k)
         V = v[i]
         s[0, i] = V
         _advance_point(s, i, V, dt, p, F, ct[i], 0.0)
@@ -504,13 +507,15 @@ def _godunov_point(s, i, dt, p, F, ct, istim):
 
 @numba.njit(parallel=True, fastmath=_KERNEL_FASTMATH, cache=True)
 def godunov_kernel(s, dt, p, F, ct, istim):
-    for i in numba.prange(s.shape[1]):
+    for k in numba.prange(s.shape[1]):
+        i = numba.int64(k)
         _godunov_point(s, i, dt, p, F, ct[i], istim[i])
 
 
 @numba.njit(parallel=True, fastmath=_KERNEL_FASTMATH, cache=True)
 def iion_kernel(s, v, p, F, ct, out):
-    for i in numba.prange(s.shape[1]):
+    for k in numba.prange(s.shape[1]):
+        i = numba.int64(k)
         out[i] = -_dvdt_point(s, i, v[i], p, F, ct[i], 0.0)
 
 
@@ -523,7 +528,8 @@ def _stimulus(t, bcl, start, duration, amplitude):
 @numba.njit(parallel=True, fastmath=_KERNEL_FASTMATH, cache=True)
 def pace_kernel(s, dt, nsteps, t_start, bcl, start, duration, amplitude, p, F, ct, rec,
                 rec_every):
-    for i in numba.prange(s.shape[1]):
+    for k in numba.prange(s.shape[1]):
+        i = numba.int64(k)
         for n in range(nsteps):
             if rec_every > 0 and n % rec_every == 0:
                 for q in range(s.shape[0]):
