@@ -422,13 +422,15 @@ def test_iterative_linear_solver_gives_the_direct_answer():
 
 
 @pytest.mark.serial   # a check of the numbers; 2 ranks = 1 rank is tested apart
-def test_the_difference_action_follows_the_assembled_tangent():
+@pytest.mark.parametrize("formulation", ["p1", pytest.param("p2", marks=pytest.mark.slow)])
+def test_the_difference_action_follows_the_assembled_tangent(formulation):
     """The tangent's action in GMRES by a difference of residuals (the default) against the
     assembled K: the same pressures, and GMRES needs the same iterations (to one) each time,
-    so the difference is the tangent to GMRES's tolerance."""
+    so the difference is the tangent to GMRES's tolerance. (P2, the ventricle's element, in
+    5x P1's time: marked slow.)"""
     results = {}
     for matrix in ("difference", "assembled"):
-        infos, constrained = isovolumic_ramp("p2", STEEP, reuse_jacobian=True,
+        infos, constrained = isovolumic_ramp(formulation, STEEP, reuse_jacobian=True,
                                              krylov_matrix=matrix, factorisation_cost=DEAR)
         results[matrix] = (np.array([i.pressure for i in infos]), constrained.krylov_iterations,
                            constrained.jacobian_builds)

@@ -41,12 +41,19 @@ def integral(expr, measure):
 
 
 def mean_first_piola(solver):
-    """Volume average of P (exact for homogeneous states)."""
-    dx = ufl.Measure("dx", domain=solver.mesh, metadata={"quadrature_degree": 2})
-    P = solver.first_piola()
-    vol = integral(fem.Constant(solver.mesh, 1.0), dx)
-    n = solver.mesh.geometry.dim
-    return np.array([[integral(P[i, j], dx) / vol for j in range(n)] for i in range(n)])
+    """Volume average of P (exact for homogeneous states). One form for all components (P
+    against a piecewise-constant tensor test function: each cell's integral of each P_ij),
+    not one form per component: the stress of a law like Holzapfel-Ogden costs seconds to
+    compile."""
+    mesh = solver.mesh
+    n = mesh.geometry.dim
+    dx = ufl.Measure("dx", domain=mesh, metadata={"quadrature_degree": 2})
+    W = fem.functionspace(mesh, ("DG", 0, (n, n)))
+    cells = fem.assemble_vector(fem.form(ufl.inner(solver.first_piola(), ufl.TestFunction(W))
+                                         * dx))
+    local = cells.array[:W.dofmap.index_map.size_local * n * n].reshape(-1, n, n).sum(axis=0)
+    vol = integral(fem.Constant(mesh, 1.0), dx)
+    return COMM.allreduce(local, MPI.SUM) / vol
 
 
 # Hand-written stresses for diagonal F = diag(l1, l2[, l3]), fibre e_x, sheet e_y ----------------

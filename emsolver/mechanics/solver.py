@@ -521,8 +521,11 @@ class MechanicsSolver:
         if self.viscosity is not None:
             eta = fem.Constant(self.mesh, PETSc.ScalarType(self.viscosity.eta))
             F = kinematics.deformation_gradient(u_mom)
-            E_dot = viscous.strain_rate(F, velocity) if velocity is not None else \
-                viscous.backward_strain_rate(u, u_prev, self.viscosity.dt)
+            if velocity is not None:
+                E_dot = viscous.strain_rate(F, velocity)
+            else:   # dt a Constant, as the dashpots': one compiled form for any step
+                dt = fem.Constant(self.mesh, PETSc.ScalarType(self.viscosity.dt))
+                E_dot = viscous.backward_strain_rate(u, u_prev, dt)
             term = viscous.viscous_residual(eta, F, E_dot, v, dx)
             terms = term if terms is None else terms + term
         return u_mom, velocity, terms
