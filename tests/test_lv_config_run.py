@@ -16,7 +16,7 @@ from emsolver.app.loading import config_from_dict
 from emsolver.mechanics import lv_benchmark as lvb
 from emsolver.mechanics.solver import evaluate_at
 
-MESH = 5.0       # mm: a coarse gmsh mesh, the same in both paths
+MESH = 6.0       # mm: a coarse gmsh mesh, the same in both paths
 LOAD = 0.3       # of problem 2's 10 kPa
 
 

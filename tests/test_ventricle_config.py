@@ -135,6 +135,7 @@ def test_unreadable_mesh_file_exits_2_before_compute(tmp_path):
     one_message(r, "probes[0] (P)")
 
 
+@pytest.mark.serial   # LV runs writing pv.csv on 2 ranks: test_circulation, test_ventricle_restart
 def test_pressure_and_volume_every_mechanics_step(tmp_shared):
     """A passive LV with Land's fibre rule inflated by a table (mechanics every 2 steps, i.e.
     solved for t = 0.1, 0.3, ...): pv.csv holds p(t) interpolated from the table and V rising
@@ -180,6 +181,7 @@ def test_marker_bcs_from_the_config():
         build.build_boundary_conditions(curved, tissue.mechanics)
 
 
+@pytest.mark.serial   # the quadrature fibres are cell-local; LDRB on 2 ranks: test_fibres, test_curved_geometry
 def test_ldrb_fibres_run_at_the_quadrature_points(tmp_shared):
     """LDRB's P1 fields are taken to the forms' quadrature points, orthonormal there: on this
     one-cell-thick wall their P1 interpolant is far from unit length, and Newton failed at the
