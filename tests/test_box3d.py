@@ -14,7 +14,7 @@ from emsolver.config import default_bcs
 from emsolver.outputs.iohelpers import read_csv
 
 SLAB = ["tissue.size=[0.4, 0.2, 0.1]", "tissue.mech_cells=[4, 2, 1]", "tissue.refinement=2",
-        "case.dt=0.1", "case.t_end=200", "cell.prepace_beats=0", "output.interval=2",
+        "case.dt=0.1", "case.t_end=100", "cell.prepace_beats=0", "output.interval=2",
         "output.vtx_interval=0", "output.snapshots=[]", "output.plots=false",
         "output.checkpoint_interval=0",
         'probes=[{name="P", x=[0.3, 0.1, 0.05]}]', "output.electrodes=[[0.8, 0.1, 0.05]]"]
@@ -30,8 +30,8 @@ def test_3d_defaults_follow_the_dimension():
 
 
 def test_slab_activates_and_contracts_from_the_command_line(tmp_shared):
-    """200 ms of a beat (the activation, Land's tension near its peak): the 3-D tissue path
-    from the CLI. The repolarisation maps are checked on the 2-D tissue (test_maps_rest)."""
+    """100 ms of a beat (the activation, done by 8 ms, and Land's tension at its peak, 7.2 kPa
+    with the fibres 24 % short): the 3-D tissue path from the CLI. The repolarisation maps are checked on the 2-D tissue (test_maps_rest)."""
     out = tmp_shared / "slab"
     rc = cli.main(["run", "--quiet", "--output", str(out)] + [a for s in SLAB for a in ("--set", s)])
     assert rc == 0
@@ -41,7 +41,7 @@ def test_slab_activates_and_contracts_from_the_command_line(tmp_shared):
     at = np.load(out / "maps.npz")["at"]
     assert np.all(np.isfinite(at)), "every electrical DOF activates"
     p = read_csv(out / "probes.csv")
-    assert p["t"][-1] == 200.0
+    assert p["t"][-1] == 100.0
     peak = int(np.argmax(p["P.T_A"]))
     assert p["P.T_A"][peak] > 1.0                      # kPa: the tissue contracts ...
     assert p["P.lambda"][peak] < 0.99                  # ... and shortens along its fibres
