@@ -1,7 +1,11 @@
 """Shared pytest setup. The suite runs twice: serially and as `mpirun -n 2 python -m pytest`.
-Tests marked `serial` (cell-model and other mesh-free checks) run only on a 1-rank run, so the
-2-rank pass spends its time on what parallelism can break. The 1-rank pass spreads the files
-over the cores (scripts/test-all: pytest-xdist, --dist loadfile), the slowest files first."""
+Tests marked `serial` run only on a 1-rank run, so the 2-rank pass spends its time on what
+parallelism can break: every rank comparison and restart, the distributed outputs, one run per
+pipeline and each solver path stay on 2 ranks. Mesh-free checks, and checks of numbers that pass
+through a path another 2-rank test runs (closed forms, convergence rates, Newton and
+factorisation counts), are `serial`, the covering test named beside the mark. The 1-rank pass
+spreads the files over the cores (scripts/test-all: pytest-xdist, --dist loadfile), the slowest
+files first."""
 import logging
 import os
 import pathlib
