@@ -12,8 +12,12 @@ from emsolver.ionic import generated
 # (R_prime, affine in itself, by forward Euler as tt06.py does).
 TT06_EPI = (pathlib.Path(generated.__file__).parent / "data" / "tt06"
             / "ten_tusscher_model_2006_epi.cellml")
+# Its generated module is stored in tests/data/generated_tt06/ (used while its key is current;
+# test_generated_cell.py checks that it is, and, slow, that the generator still makes it).
 TT06_SPEC = generated.ModelSpec(name="TT06 CellML epi", sources=(str(TT06_EPI),),
-                                cell_type_names=("epi",), euler_states=("R_prime",))
+                                cell_type_names=("epi",), euler_states=("R_prime",),
+                                shipped=str(pathlib.Path(__file__).resolve().parent / "data"
+                                            / "generated_tt06"))
 
 
 def assert_same_steps(cell, reference, beat: np.ndarray, dt: float, states_rtol: float,

@@ -30,6 +30,21 @@ DATA = pathlib.Path(__file__).resolve().parent / "data"
 MS = DATA / "mitchell_schaeffer_mV.cellml"
 
 
+def test_the_stored_generated_tt06_is_current():
+    """tests/data/generated_tt06/ holds the module of today's key (else the tests generate it
+    again, ~6 s; refresh: scripts/run python -c "import sys; sys.path.insert(0, 'tests');
+    from cell_steps import TT06_SPEC; from emsolver.ionic import generated;
+    generated.ship(TT06_SPEC)")."""
+    stored = sorted(p.name for p in pathlib.Path(TT06_SPEC.shipped).glob("*.py"))
+    assert stored == [f"{generated.generated_key(TT06_SPEC)}.py"]
+
+
+@pytest.mark.slow
+def test_the_stored_generated_tt06_is_what_the_generator_makes():
+    path = pathlib.Path(TT06_SPEC.shipped) / f"{generated.generated_key(TT06_SPEC)}.py"
+    assert path.read_text() == generated.generate_source(TT06_SPEC)
+
+
 @pytest.fixture(scope="module")
 def tt06_pair():
     gen = generated.GeneratedCell(TT06_SPEC, 1, Ko=5.4)

@@ -116,6 +116,7 @@ def test_probe_and_ecg_figures(tmp_path):
         plotting.plot_probe_traces(paths, ["a"], tmp_path / "bad.png")
 
 
+@pytest.mark.serial   # rank 0 draws from files; the maps' writing on 2 ranks: test_maps
 def test_map_figures(tmp_shared, comm):
     msh = mesh.create_unit_square(comm, 20, 20, mesh.CellType.quadrilateral)
     V = fem.functionspace(msh, ("Lagrange", 1))
