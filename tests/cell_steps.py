@@ -39,3 +39,11 @@ def assert_same_steps(cell, reference, beat: np.ndarray, dt: float, states_rtol:
         if ionic_current:
             cell.ionic_current(v, i_cell)
             np.testing.assert_allclose(i_cell, i_ref, rtol=iion_rtol, atol=iion_atol)
+
+
+def shipped_module(spec: generated.ModelSpec) -> pathlib.Path:
+    """The one module in spec.shipped, checked to carry today's key (a stale one would make
+    every new machine generate the model again: refresh it with generated.ship(spec))."""
+    names = sorted(p.name for p in pathlib.Path(spec.shipped).glob("*.py"))
+    assert names == [f"{generated.generated_key(spec)}.py"]
+    return pathlib.Path(spec.shipped) / names[0]

@@ -19,7 +19,7 @@ import pathlib
 
 import numpy as np
 import pytest
-from cell_steps import TT06_SPEC, assert_same_steps
+from cell_steps import TT06_SPEC, assert_same_steps, shipped_module
 
 from emsolver.ionic import generated
 from emsolver.ionic.tt06 import TT06
@@ -35,14 +35,12 @@ def test_the_stored_generated_tt06_is_current():
     again, ~6 s; refresh: scripts/run python -c "import sys; sys.path.insert(0, 'tests');
     from cell_steps import TT06_SPEC; from emsolver.ionic import generated;
     generated.ship(TT06_SPEC)")."""
-    stored = sorted(p.name for p in pathlib.Path(TT06_SPEC.shipped).glob("*.py"))
-    assert stored == [f"{generated.generated_key(TT06_SPEC)}.py"]
+    shipped_module(TT06_SPEC)
 
 
 @pytest.mark.slow
 def test_the_stored_generated_tt06_is_what_the_generator_makes():
-    path = pathlib.Path(TT06_SPEC.shipped) / f"{generated.generated_key(TT06_SPEC)}.py"
-    assert path.read_text() == generated.generate_source(TT06_SPEC)
+    assert shipped_module(TT06_SPEC).read_text() == generated.generate_source(TT06_SPEC)
 
 
 @pytest.fixture(scope="module")

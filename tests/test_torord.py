@@ -17,6 +17,7 @@ import pathlib
 
 import numpy as np
 import pytest
+from cell_steps import shipped_module
 
 from emsolver.app import cli
 from emsolver.ionic import cell as cell_driver
@@ -34,14 +35,12 @@ DT = 0.01
 def test_the_shipped_generated_code_is_current():
     """emsolver/ionic/data/torord/generated/ holds the module of today's key (else every new
     machine generates it again: refresh with scripts/run python -m emsolver.ionic.torord)."""
-    shipped = sorted(p.name for p in pathlib.Path(SPEC.shipped).glob("*.py"))
-    assert shipped == [f"{generated.generated_key(SPEC)}.py"]
+    shipped_module(SPEC)
 
 
 @pytest.mark.slow
 def test_the_shipped_generated_code_is_what_the_generator_makes():
-    path = pathlib.Path(SPEC.shipped) / f"{generated.generated_key(SPEC)}.py"
-    assert path.read_text() == generated.generate_source(SPEC)
+    assert shipped_module(SPEC).read_text() == generated.generate_source(SPEC)
 
 
 def test_one_kernel_three_cell_types():
