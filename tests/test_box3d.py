@@ -31,7 +31,8 @@ def test_3d_defaults_follow_the_dimension():
 
 def test_slab_activates_and_contracts_from_the_command_line(tmp_shared):
     """100 ms of a beat (the activation, done by 8 ms, and Land's tension at its peak, 7.2 kPa
-    with the fibres 24 % short): the 3-D tissue path from the CLI. The repolarisation maps are checked on the 2-D tissue (test_maps_rest)."""
+    with the fibres 24 % short): the 3-D tissue path from the CLI. The repolarisation maps are
+    checked on the 2-D tissue (test_maps_rest)."""
     out = tmp_shared / "slab"
     rc = cli.main(["run", "--quiet", "--output", str(out)] + [a for s in SLAB for a in ("--set", s)])
     assert rc == 0

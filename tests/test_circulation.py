@@ -271,7 +271,7 @@ def isovolumic_ramp(formulation, tensions, comm=COMM, linear_solver=None, **kwar
     return infos, constrained
 
 
-@pytest.mark.serial   # counts; the kept K on 2 ranks: test_newton_krylov_on_two_ranks_equals_one_rank
+@pytest.mark.serial   # counts; 2 ranks: test_newton_krylov_on_two_ranks_equals_one_rank
 def test_modified_newton_gives_the_full_newton_answer_with_fewer_jacobians():
     """reuse_jacobian (kept K and LU factors) in the bordered Newton: the same pressures as
     full Newton to the tolerances over a tension ramp, with fewer Jacobian builds; a stricter
@@ -291,7 +291,7 @@ def test_modified_newton_gives_the_full_newton_answer_with_fewer_jacobians():
     assert results["kept"][1] < results["strict"][1] < results["full"][1]   # measured 8, 9, 32
 
 
-@pytest.mark.serial   # counts; the kept K on 2 ranks: test_newton_krylov_on_two_ranks_equals_one_rank
+@pytest.mark.serial   # counts; 2 ranks: test_newton_krylov_on_two_ranks_equals_one_rank
 def test_the_factorisation_cost_sets_how_long_a_kept_jacobian_lives():
     """The renewal rule (constrained.py, VolumeConstrainedSolve._stale): a K kept from an
     earlier solve is rebuilt once this solve's iterations, taken and predicted, exceed its

@@ -340,7 +340,7 @@ def test_bad_scheme_rejected_by_the_solver_specs():
                         viscosity=Viscosity(1.0))
 
 
-@pytest.mark.serial   # a check of the numbers; 2 ranks = 1 rank: test_two_ranks_give_the_serial_history
+@pytest.mark.serial   # the numbers; 2 ranks = 1 rank: test_two_ranks_give_the_serial_history
 def test_a_coupled_run_with_inertia_is_the_quasi_static_one_at_tissue_scale():
     """[mechanics.dynamics] through the config, the builder and the coupled solver: in the
     2 mm tissue of tests/test_coupled.py the elastic waves cross in ~0.1 ms, far below the

@@ -58,7 +58,7 @@ def rms(comm, e):
     return np.sqrt(comm.allreduce(float(np.sum(e ** 2))) / comm.allreduce(e.size))
 
 
-@pytest.mark.serial   # the analytic check; 2 ranks = 1 rank: test_the_activation_times_on_two_ranks_are_the_serial_ones
+@pytest.mark.serial   # the analytic check; 2 ranks = 1 rank: the test below
 @pytest.mark.parametrize("c_f, c_t", [(0.06, 0.06), (0.06, 0.024)], ids=["isotropic",
                                                                          "anisotropic"])
 def test_a_source_in_a_box_matches_the_analytic_time_and_the_error_falls_at_first_order(

@@ -103,7 +103,7 @@ TINY = ["tissue.size=[0.2, 0.1]", "tissue.mech_cells=[4, 2]", "tissue.refinement
         'stimuli=[{lower=[0.0, 0.0], upper=[0.025, 0.1]}]', 'probes=[{name="A", x=[0.1, 0.05]}]']
 
 
-@pytest.mark.serial   # S enters at the quadrature points as T_A does; coupled runs on 2 ranks: test_coupled
+@pytest.mark.serial   # S enters at quadrature points as T_A does; 2-rank runs: test_coupled
 def test_intact_set_in_a_coupled_run(tmp_shared):
     """60 ms of a coupled run with the intact set: past the 27 ms at which the explicitly
     handed-over T_A diverged (the default case), the tension rises to tens of kPa. (The strip

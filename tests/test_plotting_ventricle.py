@@ -31,7 +31,7 @@ def run_files(tmp_path_factory):
     return folder
 
 
-@pytest.mark.serial   # rank 0 draws from files; their writing on 2 ranks: the fixture, by the tests below
+@pytest.mark.serial   # rank 0 draws from files; the fixture writes them on 2 ranks (tests below)
 def test_surface_maps_and_deformed_picture(run_files):
     if MPI.COMM_WORLD.rank != 0:
         return

@@ -181,7 +181,7 @@ def test_marker_bcs_from_the_config():
         build.build_boundary_conditions(curved, tissue.mechanics)
 
 
-@pytest.mark.serial   # the quadrature fibres are cell-local; LDRB on 2 ranks: test_fibres, test_curved_geometry
+@pytest.mark.serial   # quadrature fibres are cell-local; LDRB on 2 ranks: test_fibres, test_curved_*
 def test_ldrb_fibres_run_at_the_quadrature_points(tmp_shared):
     """LDRB's P1 fields are taken to the forms' quadrature points, orthonormal there: on this
     one-cell-thick wall their P1 interpolant is far from unit length, and Newton failed at the
